@@ -70,8 +70,9 @@ def _scipy_mattiasson(alpha: float) -> tuple[float, float]:
 
 # --- resolution runs (the convergence test and the high-resolution Mattiasson check) -----------
 # A phase-transforming law with switching moments +inf never ripples: it is exactly the harmonic
-# law, and it shares the compilation of the energetic one (thresholds are data), so each `steps`
-# compiles once for both cases; 16 steps is the default, shared with the tests above.
+# law, and it shares the compilation of the energetic one (thresholds are data). The number of
+# steps is data too (TipLoad passes it as an array), so every resolution below reuses the one
+# compilation of the energetic force path.
 def _law(case: str):
     bending = material(TUBE, "energetic").bending
     threshold = jnp.inf if case == "harmonic" else bending.maxwell_moment
@@ -86,7 +87,8 @@ _RES_PATHS = {"harmonic": "mattiasson", "energetic": "ramp"}
 def _resolution(case: str, steps: int):
     out = tip_load._solve_path_jit(_law(case), jnp.asarray(LENGTH, dtype=float),
                                    jnp.asarray(math.pi / 2, dtype=float),
-                                   jnp.asarray(PATHS[_RES_PATHS[case]], dtype=float), None, steps)
+                                   jnp.asarray(PATHS[_RES_PATHS[case]], dtype=float), None,
+                                   jnp.asarray(steps, dtype=float))
     assert bool(np.all(out["converged"]))
     return {k: np.asarray(v) for k, v in out.items()}
 
@@ -94,7 +96,7 @@ def _resolution(case: str, steps: int):
 def test_mattiasson_table_and_independent_references():
     sol = _solve("harmonic", "mattiasson")
     assert bool(np.all(sol.extras["converged"]))
-    fine = _resolution("harmonic", 64)
+    fine = _resolution("harmonic", 128)
     for a, (y_ref, u_ref) in MATTIASSON.items():
         k = int(round(a * 20))
         y, u = float(sol.deflection[k]) / LENGTH, float(sol.extras["tip_shortening"][k]) / LENGTH
@@ -102,22 +104,27 @@ def test_mattiasson_table_and_independent_references():
         assert abs(y - y_ref) <= 1e-5 and abs(u - u_ref) <= 1e-5
         y_sp, u_sp = _scipy_mattiasson(a)
         y_fine, u_fine = fine["tip"][k, 3], 1.0 - fine["tip"][k, 2]
-        # high resolution (64 steps) vs scipy: measured ≤ 1.2e-11
+        # high resolution (128 steps) vs scipy: measured ≤ 1e-12
         assert abs(y_fine - y_sp) <= 1e-8 and abs(u_fine - u_sp) <= 1e-8
         # default resolution (16 steps) vs scipy: measured ≤ 2.6e-8 (at α = 10)
         assert abs(y - y_sp) <= 1e-7 and abs(u - u_sp) <= 1e-7
     assert float(sol.rippled_length.max()) == 0.0
 
 
+# Fitted orders measured with steps 4…24 against 128 (Tsit5 is 5th order; the coarse end is a
+# little pre-asymptotic, which lifts the slope above 5).
+MEASURED = {"harmonic": 5.66, "energetic": 5.44}
+
+
 @pytest.mark.parametrize("case", ["harmonic", "energetic"])
 def test_convergence_order(case):
-    """Error vs h = 1/steps against a 64-step reference: the fitted order is Tsit5's (5).
+    """Error vs h = 1/steps against a 128-step reference: the fitted order is Tsit5's (5).
 
     Harmonic: tip position along Mattiasson's loads (α ≤ 10). Energetic: tip position plus the
     phase-boundary position along α ≤ 3, where up to ~55 % of the tube ripples.
     """
-    ref = _resolution(case, 64)
-    steps = (4, 8, 16)
+    ref = _resolution(case, 128)
+    steps = (4, 6, 8, 12, 16, 24)
     errors = []
     for n in steps:
         out = _resolution(case, n)
@@ -126,18 +133,27 @@ def test_convergence_order(case):
             error += np.max(np.abs(out["sigma"] - ref["sigma"]))
         errors.append(error)
     order = np.polyfit(np.log(1.0 / np.asarray(steps)), np.log(errors), 1)[0]
-    # measured: see the report in the module's history; the margin covers pre-asymptotic 4 steps
-    assert order >= 4.5, (order, errors)
+    assert order >= MEASURED[case] - 0.5, (order, errors)  # i.e. ≥ 4.9 / 5.2
     if case == "energetic":
         assert ref["sigma"][-1] > 0.4  # the rippled case really ripples
 
 
 @pytest.mark.parametrize("law", ["harmonic", "energetic", "frictional"])
 def test_force_and_deflection_control_agree(law):
-    path = "cycle" if law == "frictional" else "ramp"
-    forced = _solve(law, path)
+    """Prescribing the deflections of a force-controlled run gives back its forces (and rippled
+    lengths) along the whole path, including the frictional cycle's hysteresis. The harmonic law
+    runs as the phase-transforming law with infinite thresholds (`_law`), identical in value and
+    sharing the compiled deflection-controlled solver; Mattiasson's loads go up to α = 10."""
+    if law == "harmonic":
+        mat, path = _law("harmonic"), "mattiasson"
+        forced = PROBLEM.solve(mat, LoadPath("force", PATHS[path] * SCALE))
+        np.testing.assert_allclose(forced.deflection, _solve("harmonic", path).deflection,
+                                   rtol=1e-13, atol=1e-13 * LENGTH)
+    else:
+        mat, path = material(TUBE, law), "cycle" if law == "frictional" else "ramp"
+        forced = _solve(law, path)
     y = np.asarray(forced.deflection)
-    sol = PROBLEM.solve(material(TUBE, law), LoadPath("deflection", y))
+    sol = PROBLEM.solve(mat, LoadPath("deflection", y))
     assert bool(np.all(sol.extras["converged"]))
     np.testing.assert_allclose(sol.force, forced.force, rtol=1e-8, atol=1e-12 * SCALE)
     np.testing.assert_allclose(sol.deflection, y, rtol=1e-12, atol=1e-12 * LENGTH)
@@ -184,18 +200,43 @@ def test_boundary_moment_is_the_threshold():
 
 
 def test_gradient_matches_finite_differences():
+    """Reverse mode through the whole path (implicit-function JVP, transposed) against central
+    differences, w.r.t. B and C̄, along the rippling ramp (the primal shares its compilation)."""
+
     def deflection(params):
         B, cbar = params
         tube = Tube(TUBE.walls, TUBE.diameter, B, cbar, TUBE.exponent)
-        path = LoadPath("force", jnp.linspace(0.0, 2.0, 5) * SCALE)
-        return TipLoad(LENGTH, steps=8).solve(material(tube, "energetic"), path).deflection[-1]
+        path = LoadPath("force", PATHS["ramp"] * SCALE)
+        sol = PROBLEM.solve(material(tube, "energetic"), path)
+        return sol.deflection[-1] + sol.rippled_length[-1]
 
     p0 = jnp.asarray([float(TUBE.bending_stiffness), float(TUBE.cbar)])
-    grad = np.asarray(jax.jacfwd(deflection)(p0))  # forward mode: reverse mode fails (open bug, see issue note)
+    grad = np.asarray(jax.grad(deflection)(p0))
     for i in range(2):
         h = 1e-5 * float(p0[i])
         fd = (deflection(p0.at[i].add(h)) - deflection(p0.at[i].add(-h))) / (2 * h)
+        # measured agreement ~1e-8 relative (the finite difference's own error)
         assert grad[i] == pytest.approx(float(fd), rel=1e-5)
+
+
+def test_unrolled_tsit5_is_diffrax_tsit5():
+    """The solver's stage-unrolled Tsit5 gives diffrax.Tsit5's numbers to round-off."""
+    import diffrax
+
+    mat = material(TUBE, "energetic")
+    problem = tip_load._problem(mat, jnp.asarray(LENGTH), jnp.asarray(math.pi / 2), None)
+    start = tip_load._start(jnp.asarray([0.6, 0.5, 1.1, 0.16]))
+
+    def run(solver):
+        sol = diffrax.diffeqsolve(
+            tip_load._TERM, solver, 0.0, 1.0, 1.0 / 8, start,
+            args=(0.5, 2.0, problem.angle, mat.bending, problem.length),
+            stepsize_controller=diffrax.ConstantStepSize(), saveat=diffrax.SaveAt(t1=True),
+            adjoint=diffrax.ForwardMode(), max_steps=8)
+        return np.asarray(sol.ys[-1])
+
+    np.testing.assert_allclose(run(tip_load._SOLVER), run(diffrax.Tsit5()), rtol=1e-13,
+                               atol=1e-13)
 
 
 def test_negative_loads_mirror_positive_ones():

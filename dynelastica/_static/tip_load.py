@@ -30,11 +30,12 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import diffrax
 import equinox as eqx
 import jax
+import jax.flatten_util
 import jax.numpy as jnp
 import optimistix as optx
 
@@ -53,13 +54,51 @@ _FB_EPS = 1e-12
 # 1e-8 leaves an error ~1e-16.
 _NEWTON = optx.Newton(rtol=1e-8, atol=1e-8)
 _NEWTON_MAX_STEPS = 40
-_SOLVER = diffrax.Tsit5()
-# Primal solves use ForwardMode (plain while loops: Newton needs only forward-mode Jacobians and
-# it is ~5x faster than DirectAdjoint). Derivatives w.r.t. the tube parameters go through the
-# custom JVP of `_equilibrium` (implicit function theorem), whose tangent integrations use
-# DirectAdjoint so that reverse mode can transpose them.
+#: Largest `TipLoad.steps` (a bound for the integrator's while loop, not a cost).
+MAX_STEPS = 4096
+#: σ below this is reported as exactly 0 (the smoothed FB root of an all-smooth tube is ~1e-24).
+_SIGMA_ZERO = 1e-14
+# The integrator runs in ForwardMode (plain while loops): Newton needs forward-mode Jacobians only,
+# and derivatives w.r.t. the tube parameters go through the custom JVP of `_equilibrium`
+# (implicit function theorem), whose Jacobians are forward-mode too (see there).
 _FAST = diffrax.ForwardMode()
-_DIFFERENTIABLE = diffrax.DirectAdjoint()
+_TSIT5 = diffrax.Tsit5.tableau  # Tsitouras' 5(4) coefficients; FSAL: last stage row = b
+
+
+class _UnrolledTsit5(diffrax.AbstractSolver):
+    """Fixed-step Tsit5 (5th order) with its stages unrolled at trace time.
+
+    Same tableau and FSAL reuse as ``diffrax.Tsit5``, same results to round-off (checked in the
+    tests); diffrax runs the seven stages in a while loop whose overhead (~0.8 µs per stage on
+    CPU) is ~10x the cost of this small system's stages. Dense output (``SaveAt(ts=…)``) is the
+    cubic Hermite interpolant.
+    """
+
+    term_structure: ClassVar = diffrax.AbstractTerm
+    interpolation_cls: ClassVar = diffrax.ThirdOrderHermitePolynomialInterpolation.from_k
+
+    def order(self, terms):
+        return 5
+
+    def init(self, terms, t0, t1, y0, args):
+        return terms.vf(t0, y0, args)  # f at the start of the first step (FSAL)
+
+    def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
+        del made_jump  # constant steps, no jumps: the FSAL stage is always valid
+        h = t1 - t0
+        ks = [solver_state]
+        for row, c in zip(_TSIT5.a_lower, _TSIT5.c, strict=True):
+            y_stage = y0 + h * sum(float(a) * k for a, k in zip(row, ks, strict=False))
+            ks.append(terms.vf(t0 + float(c) * h, y_stage, args))
+        y1 = y_stage  # the last stage is evaluated at the new point (b = last row of a)
+        dense_info = dict(y0=y0, y1=y1, k=jnp.stack([h * ks[0], h * ks[-1]]))
+        return y1, None, dense_info, ks[-1], diffrax.RESULTS.successful
+
+    def func(self, terms, t0, y0, args):
+        return terms.vf(t0, y0, args)
+
+
+_SOLVER = _UnrolledTsit5()
 
 
 class _Problem(NamedTuple):
@@ -135,14 +174,19 @@ def _vector_field(t, state, args):
 _TERM = diffrax.ODETerm(_vector_field)
 
 
-def _integrate(state0, sigma, alpha, problem: _Problem, bending, steps: int, adjoint, ts=None):
-    """Integrate both segments over τ ∈ [0, 1] with ``steps`` Tsit5 steps; state at 1 (or ``ts``)."""
+def _integrate(state0, sigma, alpha, problem: _Problem, bending, steps, adjoint, ts=None):
+    """Integrate both segments over τ ∈ [0, 1] with ``steps`` Tsit5 steps; state at 1 (or ``ts``).
+
+    ``steps`` may be traced (a float array): the forward-mode while loop runs that many steps,
+    so one compilation serves every resolution (`TipLoad` passes it so).
+    """
     saveat = diffrax.SaveAt(t1=True) if ts is None else diffrax.SaveAt(ts=ts)
     sol = diffrax.diffeqsolve(
         _TERM, _SOLVER, 0.0, 1.0, 1.0 / steps, state0,
         args=(sigma, alpha, problem.angle, bending, problem.length),
         stepsize_controller=diffrax.ConstantStepSize(), saveat=saveat, adjoint=adjoint,
-        max_steps=steps,
+        max_steps=steps if isinstance(steps, int) else MAX_STEPS,
+        throw=False,  # exactly `steps` steps; the error check would cost a host callback
     )
     return sol.ys[-1] if ts is None else sol.ys
 
@@ -155,7 +199,7 @@ def _start(unknowns):
     return jnp.stack([zero, m0, zero, zero, zero, theta_b, m_b, zero, zero, zero])
 
 
-def _shoot(unknowns, load, problem: _Problem, bending, steps: int, adjoint):
+def _shoot(unknowns, load, problem: _Problem, bending, steps, adjoint):
     """End states of both segments and α for the unknowns (m(0), σ, θ_b, m_b[, α])."""
     alpha = load if problem.direction is None else unknowns[4]
     end = _integrate(_start(unknowns), unknowns[1], alpha, problem, bending, steps, adjoint)
@@ -171,25 +215,28 @@ def _fischer_burmeister(a, b):
                      total - root)
 
 
-def _residual(unknowns, params, steps: int, adjoint):
-    """Two-segment shooting residual: continuity of θ and M at s_b, M(L) = 0, the hysteron
-    condition on m_b = M(s_b)L/B (module docstring)[, the displacement constraint]."""
+def _evaluate(unknowns, params, steps, adjoint):
+    """(residual, outputs) of one shot.
+
+    Residual: continuity of θ and M at s_b, M(L) = 0, the hysteron condition on m_b = M(s_b)L/B
+    (module docstring)[, the displacement constraint]. Outputs: (α, θ(L), m(L), x̃(L), ỹ(L),
+    violation integral).
+    """
     load, sigma_old, problem, bending = params
-    end, _ = _shoot(unknowns, load, problem, bending, steps, adjoint)
+    end, alpha = _shoot(unknowns, load, problem, bending, steps, adjoint)
     sigma, theta_b, m_b = unknowns[1], unknowns[2], unknowns[3]
     stay = jnp.clip(sigma - sigma_old, problem.m_retreat - m_b, problem.m_advance - m_b)
+    x_tip, y_tip = end[2] + end[7], end[3] + end[8]
     residuals = [end[0] - theta_b, end[1] - m_b, end[6], _fischer_burmeister(sigma, stay)]
     if problem.direction is not None:
         cx, cy = problem.direction
-        residuals.append(cx * (end[2] + end[7] - 1.0) + cy * (end[3] + end[8]) - load)
-    return jnp.stack(residuals)
+        residuals.append(cx * (x_tip - 1.0) + cy * y_tip - load)
+    outputs = jnp.stack([alpha, end[5], end[6], x_tip, y_tip, end[4] + end[9]])
+    return jnp.stack(residuals), outputs
 
 
-def _outputs(unknowns, params, steps: int, adjoint):
-    """(α, θ(L), m(L), x̃(L), ỹ(L), violation integral) of a solved point."""
-    load, _, problem, bending = params
-    end, alpha = _shoot(unknowns, load, problem, bending, steps, adjoint)
-    return jnp.stack([alpha, end[5], end[6], end[2] + end[7], end[3] + end[8], end[4] + end[9]])
+def _residual(unknowns, params, steps, adjoint):
+    return _evaluate(unknowns, params, steps, adjoint)[0]
 
 
 def _linear_guess(load, problem: _Problem):
@@ -203,7 +250,7 @@ def _linear_guess(load, problem: _Problem):
     return jnp.stack([alpha * sin, zero, zero, alpha * sin, alpha])
 
 
-def _newton(steps: int, guess, params):
+def _newton(steps, guess, params):
     """Newton solve of the shooting residual from ``guess``: (unknowns, outputs, converged)."""
     residual = functools.partial(_residual, steps=steps, adjoint=_FAST)
     load, _, problem, _ = params
@@ -217,7 +264,8 @@ def _newton(steps: int, guess, params):
     sol = optx.root_find(residual, _NEWTON, jnp.clip(guess, lower, upper), args=params,
                          max_steps=_NEWTON_MAX_STEPS, throw=False,
                          options=dict(lower=lower, upper=upper))
-    return sol.value, _outputs(sol.value, params, steps, _FAST), sol.result == optx.RESULTS.successful
+    outputs = _evaluate(sol.value, params, steps, _FAST)[1]
+    return sol.value, outputs, sol.result == optx.RESULTS.successful
 
 
 def _extrapolate(x, xs, us, problem: _Problem):
@@ -252,20 +300,22 @@ def _valid(unknowns, outputs, converged, problem: _Problem):
 _MAX_ATTEMPTS = 40
 
 
-@functools.partial(jax.custom_jvp, nondiff_argnums=(0,))
-def _equilibrium(steps: int, history, params):
+@jax.custom_jvp
+def _equilibrium(history, params):
     """Equilibrium at the load of ``params`` = (load, σ_old, problem, bending).
 
-    ``history`` = (xs, us): the loads and unknowns of the last three solved points (latest first).
+    ``history`` = (xs, us, steps): the loads and unknowns of the last three solved points (latest
+    first) and the resolution; data without derivatives (steps may be traced, which rules out
+    ``nondiff_argnums``).
     The first attempt is a full step from the extrapolated guess, which is all that a well
     sampled path needs. If it fails (coarse paths), the load step from xs[0] is halved until
     Newton converges and doubled after each success (adaptive continuation). The intermediate
     loads lie on one monotone piece of the path, so the hysteron result is unchanged (the play
     operator is rate independent) and the final root also solves the residual with the σ_old of
     ``params``, which is what the implicit-function JVP below uses.
-    Returns (unknowns, outputs (see `_outputs`), valid as 0./1.).
+    Returns (unknowns, outputs (see `_evaluate`), valid as 0./1.).
     """
-    xs, us = history
+    xs, us, steps = history
     x_target, sigma_old, problem, bending = params
     x_start = xs[0]
 
@@ -296,23 +346,30 @@ def _equilibrium(steps: int, history, params):
 
 
 @_equilibrium.defjvp
-def _equilibrium_jvp(steps, primals, tangents):
+def _equilibrium_jvp(primals, tangents):
     # Implicit function theorem: J du = −∂r/∂p dp at the root, then d(outputs) by the chain rule.
     # The history only seeds the search, so its tangent is dropped.
     history, params = primals
     _, t_params = tangents
-    unknowns, outputs, valid = _equilibrium(steps, history, params)
-    jac = jax.jacfwd(_residual)(unknowns, params, steps, _FAST)
-    _, dr = jax.jvp(lambda p: _residual(unknowns, p, steps, _DIFFERENTIABLE), (params,),
-                    (t_params,))
-    t_unknowns = -jnp.linalg.solve(jac, dr)
-    _, t_outputs = jax.jvp(lambda u, p: _outputs(u, p, steps, _DIFFERENTIABLE),
-                           (unknowns, params), (t_unknowns, t_params))
+    unknowns, outputs, valid = _equilibrium(history, params)
+    steps = history[2]
+    # All Jacobians are primal quantities, computed in (fast) forward mode through the integrator;
+    # the tangent map is then plain linear algebra, which reverse mode can transpose (the
+    # integrator's while loops never have to be).
+    flat, unravel = jax.flatten_util.ravel_pytree(params)
+    t_flat, _ = jax.flatten_util.ravel_pytree(t_params)
+
+    def evaluate(u, p):
+        return _evaluate(u, unravel(p), steps, _FAST)
+
+    (jr_u, jr_p), (jo_u, jo_p) = jax.jacfwd(evaluate, argnums=(0, 1))(unknowns, flat)
+    t_unknowns = -jnp.linalg.solve(jr_u, jr_p @ t_flat)
+    t_outputs = jo_p @ t_flat + jo_u @ t_unknowns
     return (unknowns, outputs, valid), (t_unknowns, t_outputs, jnp.zeros_like(valid))
 
 
 def solve_path(material: QuasiStaticMaterial | _Law, length, angle, loads, direction,
-               steps: int):
+               steps):
     """Scan the quasi-static equilibria along ``loads`` (non-dimensional α or δ, signed).
 
     ``direction`` None: ``loads`` are α = PL²/B; otherwise δ = c·(x̃ − 1, ỹ) with c = ``direction``.
@@ -339,15 +396,15 @@ def solve_path(material: QuasiStaticMaterial | _Law, length, angle, loads, direc
         us = tuple(jnp.where(reset, zeros, u) for u in us)
         xs = tuple(jnp.where(reset, zero, x) for x in xs)
         sigma_old = jnp.where(reset, 0.0, sigma_old)
-        history = jax.lax.stop_gradient((xs, us))
-        u, outputs, valid = _equilibrium(steps, history, (magnitude, sigma_old, problem,
-                                                          material.bending))
+        history = jax.lax.stop_gradient((xs, us, steps))
+        u, outputs, valid = _equilibrium(history, (magnitude, sigma_old, problem, material.bending))
         good = valid > 0
         flip = jnp.where(negative, -1.0, 1.0)
         nan = jnp.where(good, 1.0, jnp.nan)
         tip = outputs[1:5] * jnp.stack([flip, flip, 1.0, flip]) * nan
+        sigma = jnp.where(u[1] > _SIGMA_ZERO, u[1], 0.0)
         out = dict(alpha=flip * outputs[0] * nan, tip=tip, m0=flip * u[0] * nan,
-                   sigma=u[1] * nan, converged=good)
+                   sigma=sigma * nan, converged=good)
         return ((u, us[0], us[1]), (magnitude, xs[0], xs[1]), u[1], sign), out
 
     carry = ((zeros, zeros, zeros), (zero, zero, zero), zero, zero)
@@ -358,7 +415,7 @@ def solve_path(material: QuasiStaticMaterial | _Law, length, angle, loads, direc
 _solve_path_jit = eqx.filter_jit(solve_path)
 
 
-def profile(material, length, angle, alpha, m0, sigma, steps: int, nodes: int):
+def profile(material, length, angle, alpha, m0, sigma, steps, nodes: int):
     """Centreline (x, y, rippled) at ``nodes`` equally spaced arc lengths of a solved point (nm).
 
     Takes the signed α, m(0) and σ of :func:`solve_path`; re-integrates the rippled segment (its
@@ -421,8 +478,10 @@ class TipLoad(AbstractStaticProblem):
             raise DynelasticaError(
                 f"geometry.load_angle must lie in the open interval (0, 180) degrees; got {v!r}"
             )
-        if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps < 1:
-            raise DynelasticaError(f"geometry.steps must be an integer >= 1; got {self.steps!r}")
+        st = self.steps
+        if isinstance(st, bool) or not isinstance(st, int) or not 1 <= st <= MAX_STEPS:
+            raise DynelasticaError(
+                f"geometry.steps must be an integer in [1, {MAX_STEPS}]; got {st!r}")
 
     @property
     def _angle(self):
@@ -439,7 +498,9 @@ class TipLoad(AbstractStaticProblem):
             loads, direction = path.values / force_scale, None
         else:
             loads, direction = path.values / L, (jnp.zeros(()), jnp.ones(()))
-        out = _solve_path_jit(_Law.of(material), L, self._angle, loads, direction, self.steps)
+        # steps travels as data: every resolution shares one compilation
+        out = _solve_path_jit(_Law.of(material), L, self._angle, loads, direction,
+                              jnp.asarray(self.steps, dtype=float))
         tip = out["tip"]
         ripples = jnp.isfinite(material.advance_moment)
         sigma = jnp.where(ripples, out["sigma"], 0.0 * out["sigma"])
@@ -469,12 +530,12 @@ class TipLoad(AbstractStaticProblem):
         sigma = solution.extras["boundary_arclength"][indices] / L
 
         x, y, rippled = _profiles_jit(_Law.of(material), L, self._angle, alpha, m0, sigma,
-                                      self.steps, nodes)
+                                      jnp.asarray(self.steps, dtype=float), nodes)
         return Shapes(path_index=indices, x=x, y=y, rippled=rippled)
 
 
 @eqx.filter_jit
-def _profiles_jit(law: _Law, length, angle, alpha, m0, sigma, steps: int, nodes: int):
+def _profiles_jit(law: _Law, length, angle, alpha, m0, sigma, steps, nodes: int):
     def one(a, m, s):
         return profile(law, length, angle, a, m, s, steps, nodes)
 
