@@ -87,6 +87,23 @@ def test_each_tube_tip_stays_on_its_face(forests):
     assert total == pytest.approx(float(sols["energetic"].force[-1]), rel=1e-12)
 
 
+@pytest.mark.parametrize("rotation, offset", [(0.0, None), (17.0, (11.0, -23.0))])
+def test_touched_tubes_match_a_brute_force_count(rotation, offset):
+    """Tubes touched by depth d: lattice sites whose largest face projection ρ < d tan h."""
+    density = 2e-4
+    a = math.sqrt(2.0 / (math.sqrt(3.0) * density))
+    centre = (0.5 * a, 0.5 * a / math.sqrt(3.0)) if offset is None else offset
+    i, j = np.meshgrid(np.arange(-15, 16), np.arange(-15, 16), indexing="ij")
+    sites = np.stack([a * i + 0.5 * a * j, math.sqrt(3.0) / 2 * a * j], -1).reshape(-1, 2) - centre
+    az = np.deg2rad(rotation + np.array([0.0, 120.0, 240.0]))
+    rho = np.max(sites @ np.stack([np.cos(az), np.sin(az)]), axis=1)
+    for depth in (20.0, 100.0, 250.0, 350.0):
+        forest = Forest(density=density, rotation=rotation, apex_offset=offset, max_penetration=depth)
+        _, got, _ = forest.tubes()
+        expected = np.sort(rho[rho < depth * math.tan(math.radians(30.0))])
+        np.testing.assert_allclose(np.sort(got), expected, atol=1e-9)
+
+
 def test_lattice_density():
     sites, _, _ = lattice_sites(2e-4, 2000.0)
     assert len(sites) / (math.pi * 2000.0**2) == pytest.approx(2e-4, rel=0.02)
@@ -95,6 +112,12 @@ def test_lattice_density():
 def test_forest_bad_input():
     with pytest.raises(d.DynelasticaError, match="half_angle"):
         Forest(half_angle=95.0)
+    with pytest.raises(d.DynelasticaError, match="half_angle"):
+        Forest(half_angle=0.0)
+    with pytest.raises(d.DynelasticaError, match="density"):
+        Forest(density=-1.0)
+    with pytest.raises(d.DynelasticaError, match="length"):
+        Forest(length=0.0)
     with pytest.raises(d.DynelasticaError, match="penetration"):
         Forest().solve(d.material(TUBE, "energetic"), d.LoadPath("force", [1.0, 2.0]))
     with pytest.raises(d.SceneError, match="penetration must be >= 0"):
