@@ -17,12 +17,8 @@ import pytest
 from dynelastica import HarmonicBending, PhaseTransformingBending, Tube
 from dynelastica._beam.beam import Beam
 from dynelastica._beam.modal import stiffness_matrix
-from dynelastica._dynamics.implicit import (
-    BlockTridiagonal,
-    ImplicitMidpoint,
-    _Layout,
-    solve_block_tridiagonal,
-)
+from dynelastica._dynamics.banded import BlockTridiagonal, solve_block_tridiagonal
+from dynelastica._dynamics.implicit import ImplicitMidpoint, _Layout
 from dynelastica._dynamics.initial import mode_state, transverse_modes
 from dynelastica._dynamics.loads import (
     NodeSpring,
