@@ -215,23 +215,15 @@ def linearised_frequencies(
     return np.sqrt(np.sort(np.clip(omega_sq, 0.0, None)))
 
 
-def stability_limit(
-    elements: int,
-    bending_stiffness: float,
-    mass_per_length: float,
-    axial_stiffness: float,
-    length: float,
-    poisson_ratio: float = 0.5,
-) -> float:
+def stability_limit(*rod: float, **options: float) -> float:
     """Linear stability limit 2/ω_max (ps) of ``PositionVerlet`` for this rod.
 
-    ω_max is the largest frequency from ``linearised_frequencies``; measured sharp: runs at 0.99× the
-    limit stay bounded, at 1.01× they blow up within a fraction of a period (19, 39, 79 elements).
+    Arguments as for :func:`linearised_frequencies` (elements, bending_stiffness, mass_per_length,
+    axial_stiffness, length, poisson_ratio = 0.5). ω_max is the largest frequency it returns; measured
+    sharp: runs at 0.99× the limit stay bounded, at 1.01× they blow up within a fraction of a period
+    (19, 39, 79 elements).
     """
-    omegas = linearised_frequencies(
-        elements, bending_stiffness, mass_per_length, axial_stiffness, length, poisson_ratio
-    )
-    return 2.0 / float(omegas[-1])
+    return 2.0 / float(linearised_frequencies(*rod, **options)[-1])
 
 
 def zero_crossing_frequency(t: NDArray[np.float64], y: NDArray[np.float64]) -> float:

@@ -385,42 +385,49 @@ def _size_effect(results: _Results) -> Figure | None:
     return fig
 
 
-def _time_series(results: _Results) -> Figure | None:
-    """Dynamic runs: tip displacement and rippled length against time."""
+def _dynamic(results: _Results, key: str) -> dict | None:
+    """The file's dynamic record if it has saves and the series ``key``, else None."""
     dyn = results.dynamic
-    if dyn is None or "tip" not in dyn or dyn["time"].size == 0:
+    if dyn is None or key not in dyn or dyn["time"].size == 0:
         return None
-    t = dyn["time"]
-    has_rippled = "rippled_length" in dyn and np.any(dyn["rippled_length"] > 0)
-    fig, axes = plt.subplots(
-        2 if has_rippled else 1,
-        1,
-        figsize=(6.4, 6.0 if has_rippled else 4.0),
-        sharex=True,
-        layout="constrained",
-        squeeze=False,
-    )
-    axes[0, 0].plot(t, dyn["tip"][:, 1], color="k", lw=0.8, label="transverse")
-    axes[0, 0].plot(t, dyn["tip"][:, 0], color="0.5", lw=0.8, label="axial")
-    axes[0, 0].set_ylabel("tip displacement (nm)")
-    axes[0, 0].legend()
-    axes[0, 0].set_title(_title(results, "tip motion"), fontsize=10)
-    if has_rippled:
-        axes[1, 0].plot(t, dyn["rippled_length"], color=RIPPLED_COLOUR, lw=0.8)
-        axes[1, 0].set_ylabel("rippled length (nm)")
+    return dyn
+
+
+def _time_axes(rows: int, height: float):
+    """A figure of ``rows`` stacked axes (1-D array) sharing the time axis, gridded, the last labelled."""
+    fig, axes = plt.subplots(rows, 1, figsize=(6.4, height), sharex=True, layout="constrained", squeeze=False)
     for ax in axes[:, 0]:
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("time (ps)")
+    return fig, axes[:, 0]
+
+
+def _time_series(results: _Results) -> Figure | None:
+    """Dynamic runs: tip displacement and rippled length against time."""
+    dyn = _dynamic(results, "tip")
+    if dyn is None:
+        return None
+    t = dyn["time"]
+    has_rippled = "rippled_length" in dyn and np.any(dyn["rippled_length"] > 0)
+    fig, axes = _time_axes(2 if has_rippled else 1, 6.0 if has_rippled else 4.0)
+    axes[0].plot(t, dyn["tip"][:, 1], color="k", lw=0.8, label="transverse")
+    axes[0].plot(t, dyn["tip"][:, 0], color="0.5", lw=0.8, label="axial")
+    axes[0].set_ylabel("tip displacement (nm)")
+    axes[0].legend()
+    axes[0].set_title(_title(results, "tip motion"), fontsize=10)
+    if has_rippled:
+        axes[1].plot(t, dyn["rippled_length"], color=RIPPLED_COLOUR, lw=0.8)
+        axes[1].set_ylabel("rippled length (nm)")
     return fig
 
 
 def _energy(results: _Results) -> Figure | None:
     """Dynamic runs: the energy audit (kinetic, elastic, external work, dissipated, balance)."""
-    dyn = results.dynamic
-    if dyn is None or "energy_kinetic" not in dyn or dyn["time"].size == 0:
+    dyn = _dynamic(results, "energy_kinetic")
+    if dyn is None:
         return None
     t = dyn["time"]
-    fig, axes = plt.subplots(2, 1, figsize=(6.4, 6.0), sharex=True, layout="constrained")
+    fig, axes = _time_axes(2, 6.0)
     for name, colour in (
         ("kinetic", "tab:blue"),
         ("elastic", "tab:green"),
@@ -435,9 +442,6 @@ def _energy(results: _Results) -> Figure | None:
     if "energy_balance" in dyn:
         axes[1].plot(t, dyn["energy_balance"], color="k", lw=0.8)
     axes[1].set_ylabel("KE + U + D − W − E₀ (aJ)")
-    axes[1].set_xlabel("time (ps)")
-    for ax in axes:
-        ax.grid(alpha=0.3)
     return fig
 
 

@@ -19,6 +19,19 @@ def _check_control(problem: str, control: str) -> None:
         raise DynelasticaError(f"a {problem} path must prescribe force or deflection; got path.{control}")
 
 
+def _geometry(load_at: ScalarLike, length: ScalarLike | None, span: int, bound: str) -> tuple[Scalar, Scalar]:
+    """``(load_at, length)`` as float arrays, checked: both > 0 and, where both are concrete, length ≥
+    ``span``·load_at (``bound`` names that minimum in the error); length defaults to ``span``·load_at."""
+    check_positive("geometry.load_at", load_at, unit="nm")
+    if length is None:
+        length = span * load_at
+    check_positive("geometry.length", length, unit="nm")
+    ll, lt = _concrete(load_at), _concrete(length)
+    if ll is not None and lt is not None and lt < span * ll:
+        raise DynelasticaError(f"geometry.length ({lt} nm) must be >= {bound} ({span * ll} nm)")
+    return jnp.asarray(load_at, dtype=float), jnp.asarray(length, dtype=float)
+
+
 class Cantilever(AbstractStaticProblem):
     """Clamped at x = 0, vertical force F at abscissa x = ℓ, Monge form (eqs. (13)–(14)).
 
@@ -34,15 +47,7 @@ class Cantilever(AbstractStaticProblem):
     length: Scalar
 
     def __init__(self, load_at: ScalarLike, length: ScalarLike | None = None):
-        check_positive("geometry.load_at", load_at, unit="nm")
-        if length is None:
-            length = load_at
-        check_positive("geometry.length", length, unit="nm")
-        ll, lt = _concrete(load_at), _concrete(length)
-        if ll is not None and lt is not None and lt < ll:
-            raise DynelasticaError(f"geometry.length ({lt} nm) must be >= geometry.load_at ({ll} nm)")
-        self.load_at = jnp.asarray(load_at, dtype=float)
-        self.length = jnp.asarray(length, dtype=float)
+        self.load_at, self.length = _geometry(load_at, length, 1, "geometry.load_at")
 
     def solve(self, material, path):
         _check_control("cantilever", path.control)
@@ -88,17 +93,7 @@ class ThreePoint(AbstractStaticProblem):
     length: Scalar
 
     def __init__(self, load_at: ScalarLike, length: ScalarLike | None = None):
-        check_positive("geometry.load_at", load_at, unit="nm")
-        if length is None:
-            length = 2 * load_at
-        check_positive("geometry.length", length, unit="nm")
-        ll, lt = _concrete(load_at), _concrete(length)
-        if ll is not None and lt is not None and lt < 2 * ll:
-            raise DynelasticaError(
-                f"geometry.length ({lt} nm) must be >= the support span 2·load_at ({2 * ll} nm)"
-            )
-        self.load_at = jnp.asarray(load_at, dtype=float)
-        self.length = jnp.asarray(length, dtype=float)
+        self.load_at, self.length = _geometry(load_at, length, 2, "the support span 2·load_at")
 
     def solve(self, material, path):
         _check_control("three-point", path.control)
