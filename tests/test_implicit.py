@@ -179,17 +179,19 @@ def test_energy_audit_with_damping_and_load():
 def test_energetic_free_vibration_past_maxwell_moment():
     system = _cantilever()
     beam = system.beam
-    # 14 nm on L = 150 nm: root moment ≈ 3040 aJ > M_0 ≈ 2278 aJ, root Gauss points on the plateau.
-    # (22.5 nm, the root curvature of 40 nm on L = 200 nm, runs ~5 periods, then a Newton solve fails
-    # to converge in 30 iterations and the run stops cleanly; see the report.)
-    q0 = mode_state(beam, 1, 14.0)
+    # 22.5 nm on L = 150 nm (the root curvature of 40 nm on L = 200 nm): root moment well past
+    # M_0 ≈ 2278 aJ (14 nm already gives ≈ 3040 aJ), Gauss points crossing κ_1 and κ_2 every swing.
+    # Before the two-steps-back predictor and h g M inside the tangent's modulus (implicit.py) a Newton
+    # solve failed to converge in 30 iterations after 1.8–5 periods (8.9 iterations/step; now 4.7–5.2).
+    q0 = mode_state(beam, 1, 22.5)
     root_moment = float(beam.bending.bending_stiffness * jnp.abs(beam.strains(q0)[1][0, 0]))
     assert root_moment > float(beam.bending.maxwell_moment)
-    period, out = _run(system, initial_state(system, q0), 10 * 645.0, 200)  # 10 periods
+    period, out = _run(system, initial_state(system, q0), 10 * 645.0, 200)  # 10 periods, every step converged
     assert np.all(np.isfinite(out["elastic"])) and np.all(np.isfinite(out["kinetic"]))
     energy = out["kinetic"] + out["elastic"]
-    # measured 1.5e-7 over 20 periods (the discrete gradient conserves energy to the Newton tolerance;
-    # the plain midpoint rule gained 3.4× its energy in 4 periods at 16 nm: Simo & Tarnow's instability)
+    # measured 1.9e-11 over 10 periods, 3.1e-11 over 20 (the discrete gradient conserves energy to the
+    # Newton tolerance; the plain midpoint rule gained 11× its energy in 4 periods at 22.5 nm and 3.4×
+    # at 16 nm: Simo & Tarnow's instability)
     assert np.max(np.abs(energy - energy[0])) / energy[0] <= 1e-6
 
 

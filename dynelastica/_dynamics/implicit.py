@@ -97,7 +97,11 @@ class _Layout:
         (on the Maxwell plateau w'' = 0, so the moment × ∂²κ coupling of stretch and curvature makes
         the element energy indefinite, and large steps let (h/2)K_e beat c M_e) the exact Newton
         direction ascends Φ and the line search stalls (measured: energetic free vibration, 22.5 nm on
-        L = 150 nm, 200 steps/period) — the modulus keeps J SPD and the direction a descent one."""
+        L = 150 nm, 200 steps/period) — the modulus keeps J SPD and the direction a descent one.
+        ``c`` includes the discrete gradient's h·g (``step``): for the C¹ relaxed law the midpoint
+        energy defect e is O(|Δ|²) where Gauss points cross κ_1, κ_2, not O(|Δ|³), so g = e/ΔᵀMΔ stays
+        O(1) as h → 0 (measured g ≈ −0.2 1/ps² against 2/h² = 0.19 at h = 3.2 ps: c + h g ≈ 0) and
+        adding h g M after the modulus left J indefinite and Newton stagnating (same run)."""
         with jax.ensure_compile_time_eval():
             unit = np.asarray(HermiteMesh(self.beam.mesh.element_length, 1).mass_matrix(1.0))
         je = (c * self.beam.mass_per_length) * unit[None] + (0.5 * h) * self.beam.element_stiffness(q)
@@ -188,10 +192,11 @@ class ImplicitMidpoint(diffrax.AbstractSolver):
         return 2
 
     def init(self, terms, t0, t1, y0: State, args):
-        # Solver state: the velocity M⁻¹p (nm/ps), for the predictor q1 ≈ q0 + h v0, and the running
-        # count of Newton iterations (read it with ``SaveAt(solver_state=True)``).
-        # Once per run, so the system's dense M⁻¹ is fine here (and compiles less than a banded solve).
-        return _system(terms).velocity(y0.p), jnp.array(0)
+        # Solver state: the mean velocities Δ/h (nm/ps) of the last two steps, for the predictor, and
+        # the running count of Newton iterations (read it with ``SaveAt(solver_state=True)``); before
+        # the first step both are M⁻¹p0. Once per run, so the system's dense M⁻¹ is fine here.
+        v = _system(terms).velocity(y0.p)
+        return (v, v), jnp.array(0)
 
     def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
         system = _system(terms)
@@ -199,7 +204,7 @@ class ImplicitMidpoint(diffrax.AbstractSolver):
         h = t1 - t0
         t_mid, c = t0 + 0.5 * h, 2.0 / h + system.damping
         mass, weight = layout.mass(), jnp.asarray(layout.weight)[None, :]
-        q0, p0, (v0, iterations) = y0.q, y0.p, solver_state
+        q0, p0, ((v_last, v_before), iterations) = y0.q, y0.p, solver_state
         rest = system.beam.rest()
 
         u0 = system.elastic_energy(q0)
@@ -232,7 +237,7 @@ class ImplicitMidpoint(diffrax.AbstractSolver):
 
         def factorise(q1, res: _Residual):
             q_mid = 0.5 * (q0 + q1)
-            jacobian = layout.tangent(q_mid, c, h) + (h * res.g) * mass
+            jacobian = layout.tangent(q_mid, c + h * res.g, h)  # h g M inside the modulus (tangent)
             if system.loads:  # static: a system without loads skips the 12 force evaluations
                 jacobian = jacobian + (-0.5 * h) * layout.load_jacobian(system, t_mid, q_mid, res.external)
             return FACTORISATIONS[self.linear_solver](layout.constrain(jacobian))
@@ -287,7 +292,11 @@ class ImplicitMidpoint(diffrax.AbstractSolver):
             _, _, k, _, small, bad, *_ = carry
             return (k < self.max_iterations) & ~small & ~bad
 
-        predictor = q0 + h * v0
+        # Predictor q0 + Δ of the step before last: the undamped stiff (axial) modes, at ω h ≫ 1, turn
+        # by nearly π a step, so their part of Δ alternates in sign and Δ_{n−2} predicts it, where
+        # q0 + h M⁻¹p0 multiplied it by ~ω h (measured, energetic law 22.5 nm, L = 150 nm, 200
+        # steps/period: 8.9 → 4.7 Newton iterations/step and no failed step in 10 periods).
+        predictor = q0 + h * v_before
         first = evaluate(predictor)
         # The first iteration factorises (stale = True): one copy of the Jacobian code in the graph.
         factors = jax.eval_shape(factorise, predictor, first)
@@ -302,15 +311,14 @@ class ImplicitMidpoint(diffrax.AbstractSolver):
         y1 = State(q=q1, p=2.0 * p_mid - p0,
                    work=y0.work + external @ dq,  # F_ext(t_mid, q_mid) from the last line search
                    dissipated=y0.dissipated + system.damping * (p_mid @ dq))
-        v1 = 2.0 * dq / h - v0  # = M⁻¹p1, since p1 = 2 p_mid − p0 and M⁻¹p_mid = dq/h
         ok = converged & ~bad
         result = diffrax.RESULTS.where(
             ok, diffrax.RESULTS.successful,
             diffrax.RESULTS.where(bad, diffrax.RESULTS.nonlinear_divergence,
                                   diffrax.RESULTS.nonlinear_max_steps_reached))
         y1 = jax.tree_util.tree_map(lambda new, old: jnp.where(ok, new, old), y1, y0)
-        v1 = jnp.where(ok, v1, v0)
-        return y1, None, dict(y0=y0, y1=y1), (v1, iterations + count), result
+        velocities = (jnp.where(ok, dq / h, v_last), jnp.where(ok, v_last, v_before))
+        return y1, None, dict(y0=y0, y1=y1), (velocities, iterations + count), result
 
     def func(self, terms, t0, y0, args):
         return terms.vf(t0, y0, args)
