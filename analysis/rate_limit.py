@@ -6,13 +6,17 @@ the rippled length with the static solver on the same path. Errors are relative 
 static curve (force/deflection) and to ℓ (rippled length). Prints a table with the fitted rate of
 convergence (slope of log error against log loading rate) and writes a figure.
 
-Usage: python analysis/rate_limit.py [--durations 1e4 4e4 1.6e5] [--out docs/figures/rate_limit.png]
+Each scene's rows are also written to analysis/results/rate_limit_<scene>.json, and the figure is drawn
+from every such file (so scenes can be run separately, e.g. the slow three-point one).
+
+Usage: python analysis/rate_limit.py [SCENES] [--durations 1e4 4e4 1.6e5] [--out docs/figures/rate_limit.png]
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import pathlib
 import time
 
@@ -76,7 +80,16 @@ def main() -> None:
         rates, err, rip = map(np.asarray, zip(*rows, strict=True))
         slope = np.polyfit(np.log(rates), np.log(err), 1)[0] if len(rates) > 1 else float("nan")
         print(f"| {name} | fitted: error ∝ rate^{slope:.2f} | | | | | |")
-        curves[name] = (rates, err, rip, base.path.units)
+        results = ROOT / "analysis" / "results"
+        results.mkdir(exist_ok=True)
+        (results / f"rate_limit_{name}.json").write_text(json.dumps(
+            {"units": base.path.units, "rates": rates.tolist(), "error": err.tolist(), "rippled": rip.tolist(),
+             "slope": float(slope)}, indent=1))
+    for file in sorted((ROOT / "analysis" / "results").glob("rate_limit_*.json")):
+        data = json.loads(file.read_text())
+        name = file.stem.removeprefix("rate_limit_")
+        curves["rate_limit_" + name] = tuple(np.asarray(data[k]) for k in ("rates", "error", "rippled")) + (
+            data["units"],)
     import matplotlib
 
     matplotlib.use("Agg")

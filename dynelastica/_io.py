@@ -9,6 +9,8 @@ import h5py
 import numpy as np
 
 from . import __version__
+from ._beam.mesh import GAUSS_WEIGHTS
+from ._beam.phase import boundaries
 from ._dynamics.scene import DynamicResult
 from ._run import StaticResult, StudyResult
 from ._static.base import PathSolution
@@ -52,7 +54,20 @@ def _write_dynamic(f: h5py.File, result) -> None:
     )
     scale = float(np.max(np.abs(np.asarray(out["kinetic"]) + np.asarray(out["elastic"])))) or 1.0
     energy.attrs["relative_imbalance"] = float(np.max(np.abs(balance))) / scale
-    _dataset(f.create_group("phase"), "rippled_length", out["rippled_length"], "nm", "over time")
+    phase = f.create_group("phase")
+    _dataset(phase, "rippled_length", out["rippled_length"], "nm", "over time")
+    if "phase" in out:  # a law with a phase state
+        _dataset(energy, "phase_dissipated", out["phase_dissipated"], "aJ",
+                 "dissipated by the phase boundaries (f·ṡ), included in dissipated")
+        cells = np.asarray(out["phase"])  # (time, elements, gauss)
+        beam_h = result.element_length
+        weights = np.asarray(GAUSS_WEIGHTS)
+        _dataset(phase, "element_fraction", cells @ weights, "1",
+                 "rippled fraction of each element over time, (time, elements)")
+        _dataset(phase, "cell_fraction", cells, "1",
+                 "rippled fraction of each Gauss cell (length w_g h), (time, elements, gauss)")
+        _dataset(phase, "boundaries", np.stack([boundaries(c, beam_h) for c in cells]) if len(cells) else
+                 np.zeros((0, 8)), "nm", "phase-boundary arc lengths over time, NaN-padded, (time, 8)")
     if result.modal_angular_frequency is not None:
         _dataset(
             f.create_group("modal"),

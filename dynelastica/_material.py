@@ -1,18 +1,23 @@
 """A tube's constitutive behaviour as the static solvers see it: a bending law plus a kinetic law.
 
-The scene key ``law`` names one of three pairings (docs/model.md §3–4):
+The scene key ``law`` names ``harmonic`` (w = ½Bκ², one phase) or a registered kinetic law paired
+with the rippling law (docs/model.md §3–4, docs/kinetics.md):
 
-- ``harmonic``: w = ½Bκ², one phase;
-- ``energetic``: the rippling law with the energetic kinetic law (boundaries at |M| = M_0);
-- ``frictional``: the rippling law with the frictional law (switching at M_M and M_m).
+- ``energetic``: boundaries at |M| = M_0 (the relaxed law);
+- ``frictional``: switching at M_M and M_m;
+- ``viscous``, ``power-law``, and any law added to the ``kinetics`` package: their quasi-static
+  limit here, their kinetics in the dynamic beam. Parameters come from the scene's ``[kinetics]``.
 """
 
 from __future__ import annotations
 
+import inspect
+
 import equinox as eqx
 import jax.numpy as jnp
 
-from kinetics import AbstractKineticLaw, Energetic, Frictional
+import kinetics
+from kinetics import AbstractKineticLaw, Energetic
 
 from ._bending.base import AbstractBendingLaw
 from ._bending.harmonic import HarmonicBending
@@ -21,6 +26,13 @@ from ._custom_types import Scalar
 from ._errors import DynelasticaError
 from ._tube import Tube
 
+
+def law_names() -> tuple[str, ...]:
+    """Every value the scene key ``law`` accepts: ``harmonic`` and the registered kinetic laws."""
+    return ("harmonic", *sorted(kinetics.REGISTRY))
+
+
+#: The three laws of the paper (static benchmarks and studies iterate over these).
 LAW_NAMES: tuple[str, ...] = ("harmonic", "energetic", "frictional")
 
 
@@ -55,12 +67,31 @@ class QuasiStaticMaterial(eqx.Module):
         )
 
 
-def material(tube: Tube, law: str) -> QuasiStaticMaterial:
-    """The :class:`QuasiStaticMaterial` of ``tube`` under the named law (see module docstring)."""
+def kinetic_law(name: str, parameters: dict | None = None) -> AbstractKineticLaw:
+    """The registered kinetic law ``name`` built from ``parameters`` (the scene's ``[kinetics]``)."""
+    parameters = dict(parameters or {})
+    cls = kinetics.REGISTRY.get(name)
+    if cls is None:
+        raise DynelasticaError(f"law = {name!r} is unknown; choose one of {', '.join(law_names())}")
+    accepted = [p for p in inspect.signature(cls.__init__).parameters if p != "self"]
+    extra = sorted(set(parameters) - set(accepted))
+    if extra:
+        raise DynelasticaError(
+            f"kinetics.{extra[0]} is not a parameter of law = {name!r}; allowed: {', '.join(accepted) or 'none'}"
+        )
+    try:
+        return cls(**parameters)
+    except TypeError as error:  # a required parameter is missing
+        raise DynelasticaError(f"law = {name!r} needs [kinetics] parameters {', '.join(accepted)}: {error}") from None
+
+
+def material(tube: Tube, law: str | AbstractKineticLaw, parameters: dict | None = None) -> QuasiStaticMaterial:
+    """The :class:`QuasiStaticMaterial` of ``tube`` under ``law``: ``"harmonic"``, a registered law
+    name (with its ``parameters``), or a kinetic-law instance (see module docstring)."""
+    if isinstance(law, AbstractKineticLaw):
+        return QuasiStaticMaterial(PhaseTransformingBending.from_tube(tube), law)
     if law == "harmonic":
+        if parameters:
+            raise DynelasticaError("law = 'harmonic' takes no [kinetics] parameters")
         return QuasiStaticMaterial(HarmonicBending.from_tube(tube), Energetic())
-    if law == "energetic":
-        return QuasiStaticMaterial(PhaseTransformingBending.from_tube(tube), Energetic())
-    if law == "frictional":
-        return QuasiStaticMaterial(PhaseTransformingBending.from_tube(tube), Frictional())
-    raise DynelasticaError(f"law = {law!r} is unknown; choose one of {', '.join(LAW_NAMES)}")
+    return QuasiStaticMaterial(PhaseTransformingBending.from_tube(tube), kinetic_law(law, parameters))

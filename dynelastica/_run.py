@@ -111,10 +111,11 @@ def solve_scene(scene: Scene):
     if scene.problem == "size-effect":
         s = scene.study
         return StudyResult(
-            scene, size_effect(s.tubes, scene.law, s.span_ratio, s.max_deflection_ratio, s.points)
+            scene, size_effect(s.tubes, scene.law, s.span_ratio, s.max_deflection_ratio, s.points,
+                               scene.law_parameters)
         )
     problem = build_problem(scene)
-    material = make_material(scene.tube, scene.law)
+    material = make_material(scene.tube, scene.law, scene.law_parameters)
     path = scene.path
     solution = _solve(problem, material, path)
     harmonic = None

@@ -8,8 +8,10 @@ import pathlib
 import tomllib
 from typing import Any
 
+from kinetics.nucleation import nucleation_from_spec
+
 from ._errors import DynelasticaError, SceneError
-from ._material import LAW_NAMES
+from ._material import kinetic_law, law_names
 from ._static.path import CONTROL_UNITS, LoadPath
 from ._tube import PRESET_NAMES, Tube
 
@@ -23,8 +25,9 @@ PROBLEMS: tuple[str, ...] = (
 )
 MODES: tuple[str, ...] = ("static", "dynamic")
 DYNAMIC_PROBLEMS: tuple[str, ...] = ("cantilever", "three-point", "tip-load")
-DYNAMIC_LAWS: tuple[str, ...] = ("harmonic", "energetic")
 SOLVERS: tuple[str, ...] = ("verlet", "implicit", "tsit5", "dopri5", "dopri8")
+#: the solvers that update a phase state after each mechanical step (laws other than energetic/harmonic)
+PHASE_SOLVERS: tuple[str, ...] = ("verlet", "implicit")
 
 _TOP_KEYS = {
     "problem",
@@ -41,6 +44,7 @@ _TOP_KEYS = {
     "initial",
     "modal",
     "distributed_load",
+    "kinetics",
 }
 _DYNAMIC_TABLES = ("discretisation", "dynamics", "initial", "modal", "distributed_load")
 _DISCRETISATION_KEYS = {"elements"}
@@ -143,6 +147,13 @@ class Scene:
     title: str = ""
     mode: str = "static"
     dynamic: DynamicSpec | None = None
+    #: the [kinetics] table: the law's parameters (and ``nucleation``, dynamic scenes)
+    kinetics: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+    @property
+    def law_parameters(self) -> dict[str, Any]:
+        """The kinetic law's constructor arguments (the [kinetics] table without ``nucleation``)."""
+        return {k: v for k, v in self.kinetics.items() if k != "nucleation"}
 
 
 def _table(data: dict, name: str) -> dict:
@@ -217,8 +228,21 @@ def parse_scene(text: str, *, source: str = "<scene>") -> Scene:
     if mode not in MODES:
         raise SceneError(f"mode = {mode!r} is not available; this version supports {', '.join(MODES)}")
     law = data.get("law")
-    if law not in LAW_NAMES:
-        raise SceneError(f"law = {law!r} is unknown or missing; choose one of {', '.join(LAW_NAMES)}")
+    if law not in law_names():
+        raise SceneError(f"law = {law!r} is unknown or missing; choose one of {', '.join(law_names())}")
+    kinetics_table = dict(_table(data, "kinetics"))
+    if law == "harmonic" and kinetics_table:
+        raise SceneError("[kinetics] is not used with law = 'harmonic'")
+    if law != "harmonic":
+        nucleation = kinetics_table.pop("nucleation", None)
+        try:
+            kinetic_law(law, kinetics_table)  # validates the parameters (names the field)
+            if nucleation is not None:
+                nucleation_from_spec(nucleation)
+        except DynelasticaError as error:
+            raise SceneError(str(error)) from None
+        if nucleation is not None:
+            kinetics_table["nucleation"] = nucleation
 
     output = _table(data, "output")
     _unknown(output, _OUTPUT_KEYS, "[output]")
@@ -252,12 +276,13 @@ def parse_scene(text: str, *, source: str = "<scene>") -> Scene:
                 f'problem = {problem!r} has no dynamic version; with mode = "dynamic" choose one of '
                 f"{', '.join(DYNAMIC_PROBLEMS)}"
             )
-        if law not in DYNAMIC_LAWS:
-            raise SceneError(
-                f'law = {law!r} is not available with mode = "dynamic" yet (it needs a phase state); '
-                f"choose one of {', '.join(DYNAMIC_LAWS)}"
-            )
         dynamic = _parse_dynamic(data)
+        if law != "harmonic" and kinetic_law(law, {k: v for k, v in kinetics_table.items() if k != "nucleation"}
+                                             ).has_phase_state and dynamic.solver not in PHASE_SOLVERS:
+            raise SceneError(
+                f"dynamics.solver = {dynamic.solver!r} cannot evolve the phase state of law = {law!r}; "
+                f"choose one of {', '.join(PHASE_SOLVERS)}"
+            )
         if "length" not in geometry and problem == "cantilever":
             raise SceneError("geometry.length (nm, the tube length) is required for a dynamic cantilever")
     else:
@@ -289,6 +314,7 @@ def parse_scene(text: str, *, source: str = "<scene>") -> Scene:
     scene = Scene(
         problem=problem,
         law=law,
+        kinetics=kinetics_table,
         tube=tube,
         geometry=dict(geometry),
         path=path,

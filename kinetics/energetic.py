@@ -16,6 +16,7 @@ class Energetic(AbstractRateIndependentLaw):
     needs no phase state.
     """
 
+    name = "energetic"
     has_phase_state: ClassVar[bool] = False
 
     def static_driving_forces(self, bending):

@@ -12,9 +12,11 @@ class Frictional(AbstractRateIndependentLaw):
 
     Equivalently each material point keeps its phase until its well disappears: L → H where
     |M| > M_M, H → L where |M| < M_m (docs/model.md §4). The phase of every point must be carried
-    along the load history, which produces hysteresis.
+    along the load history, which produces hysteresis. In the beam its mobility is zero: the phase
+    fraction of a cell changes only by well destruction (docs/kinetics.md §2).
     """
 
+    name = "frictional"
     has_phase_state: ClassVar[bool] = True
 
     def static_driving_forces(self, bending):

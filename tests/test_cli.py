@@ -143,9 +143,10 @@ def test_dynamic_scene_errors(tmp_path, capsys):
     scene.write_text(DYNAMIC.replace("duration = 2000.0", "duration = -1.0"))
     assert main(["run", str(scene)]) == 2
     assert "dynamics.duration must be > 0" in capsys.readouterr().err
-    scene.write_text(DYNAMIC.replace('law = "energetic"', 'law = "frictional"'))
+    scene.write_text(DYNAMIC.replace('law = "energetic"', 'law = "frictional"').replace(
+        "[dynamics]", '[dynamics]\nsolver = "dopri5"'))
     assert main(["run", str(scene)]) == 2
-    assert "not available with mode" in capsys.readouterr().err
+    assert "dynamics.solver" in capsys.readouterr().err
     scene.write_text(DYNAMIC.replace("length = 150.0", "length = 100.0"))
     assert main(["run", str(scene)]) == 2
     assert "must exceed geometry.load_at" in capsys.readouterr().err

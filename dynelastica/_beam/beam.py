@@ -17,6 +17,7 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from .._bending.base import AbstractBendingLaw
+from .._bending.mixture import mixture_energy
 from .._bending.phase_transforming import PhaseTransformingBending
 from .._custom_types import Scalar
 from .._errors import DynelasticaError
@@ -108,20 +109,24 @@ class Beam(eqx.Module):
         curvature = (d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]) / stretch**3
         return stretch - 1.0, curvature
 
-    def bending_energy_density(self, curvature):
+    def bending_energy_density(self, curvature, phase=None):
+        """w(κ), w**(κ) (``relaxed``) or, given the rippled fractions ``phase`` of the Gauss points
+        (a phase state, dynelastica/_beam/phase.py), the mixture energy W(κ, λ); aJ/nm."""
+        if phase is not None:
+            return mixture_energy(self.bending, curvature, phase)
         return self.bending.relaxed_energy(curvature) if self.relaxed else self.bending.energy(curvature)
 
-    def elastic_energy(self, q: Float[Array, " dofs"]) -> Scalar:
-        """Axial plus bending energy, aJ."""
+    def elastic_energy(self, q: Float[Array, " dofs"], phase=None) -> Scalar:
+        """Axial plus bending energy, aJ (``phase``: rippled fractions (elements, gauss) or None)."""
         strain, curvature = self.strains(q)
-        density = 0.5 * self.axial_stiffness * strain**2 + self.bending_energy_density(curvature)
+        density = 0.5 * self.axial_stiffness * strain**2 + self.bending_energy_density(curvature, phase)
         return self.mesh.element_length * jnp.sum(density * GAUSS_WEIGHTS[None, :])
 
-    def _point_energy_density(self, d1x, d1y, d2x, d2y):
+    def _point_energy_density(self, d1x, d1y, d2x, d2y, phase=None):
         """½EA ε² + w(κ), aJ/nm, from r' = (d1x, d1y) and r'' = (d2x, d2y) (arrays of one shape)."""
         stretch = jnp.sqrt(d1x**2 + d1y**2)
         curvature = (d1x * d2y - d1y * d2x) / stretch**3
-        return 0.5 * self.axial_stiffness * (stretch - 1.0) ** 2 + self.bending_energy_density(curvature)
+        return 0.5 * self.axial_stiffness * (stretch - 1.0) ** 2 + self.bending_energy_density(curvature, phase)
 
     def element_energy(self, dofs: Float[Array, "2 4"]) -> Scalar:
         """Elastic energy (aJ) of one element from its two nodes' DOFs [x, y, x', y'] (nm, –).
@@ -132,7 +137,7 @@ class Beam(eqx.Module):
         density = self._point_energy_density(d1[..., 0], d1[..., 1], d2[..., 0], d2[..., 1])
         return self.mesh.element_length * jnp.sum(density * GAUSS_WEIGHTS[None, :])
 
-    def element_stiffness(self, q: Float[Array, " dofs"]) -> Float[Array, "elements 8 8"]:
+    def element_stiffness(self, q: Float[Array, " dofs"], phase=None) -> Float[Array, "elements 8 8"]:
         """Per-element Hessians of the elastic energy at ``q`` over (node a DOFs, node b DOFs), nN/nm
         on positions (fixed DOFs included: the caller drops them); equal to ``jax.hessian`` of
         :meth:`element_energy`.
@@ -145,7 +150,7 @@ class Beam(eqx.Module):
         h = self.mesh.element_length
         _, d1, d2 = self.mesh.interpolate(self.assemble(q), GAUSS_XI)
         z = (d1[..., 0], d1[..., 1], d2[..., 0], d2[..., 1])
-        grad = jax.grad(lambda *z: jnp.sum(self._point_energy_density(*z)), argnums=(0, 1, 2, 3))
+        grad = jax.grad(lambda *z: jnp.sum(self._point_energy_density(*z, phase)), argnums=(0, 1, 2, 3))
         columns = [jax.jvp(grad, z, tuple(jnp.full_like(z[0], float(i == j)) for j in range(4)))[1]
                    for i in range(4)]
         hessian = jnp.stack([jnp.stack(c, axis=-1) for c in columns], axis=-1)  # (elements, gauss, 4, 4)
@@ -157,13 +162,15 @@ class Beam(eqx.Module):
         weighted = (h * GAUSS_WEIGHTS)[:, None, None] * b
         return jnp.einsum("gai,egab,gbj->eij", weighted, hessian, b)
 
-    def rippled_fraction(self, q: Float[Array, " dofs"]) -> Float[Array, "elements gauss"]:
-        """Fraction of rippled material at the Gauss points.
+    def rippled_fraction(self, q: Float[Array, " dofs"], phase=None) -> Float[Array, "elements gauss"]:
+        """Fraction of rippled material at the Gauss points (``phase`` itself when given).
 
         Relaxed (energetic) law: on the Maxwell plateau κ_1 < |κ| < κ_2 the relaxed state is a fine
         mixture with rippled fraction (|κ| − κ_1)/(κ_2 − κ_1) (eq. (12)); beyond κ_2 it is 1. With the
         unrelaxed law a point is rippled where |κ| > κ_d. A single-phase law gives 0.
         """
+        if phase is not None:
+            return phase
         _, curvature = self.strains(q)
         k = jnp.abs(curvature)
         if not isinstance(self.bending, PhaseTransformingBending):
@@ -173,13 +180,13 @@ class Beam(eqx.Module):
             return jnp.clip((k - k1) / (k2 - k1), 0.0, 1.0)
         return (k > self.bending.transition_curvature).astype(k.dtype)
 
-    def rippled_length(self, q: Float[Array, " dofs"]) -> Scalar:
+    def rippled_length(self, q: Float[Array, " dofs"], phase=None) -> Scalar:
         """Reference length of tube in the rippled phase, nm."""
-        return self.mesh.element_length * jnp.sum(self.rippled_fraction(q) * GAUSS_WEIGHTS[None, :])
+        return self.mesh.element_length * jnp.sum(self.rippled_fraction(q, phase) * GAUSS_WEIGHTS[None, :])
 
-    def internal_force(self, q: Float[Array, " dofs"]) -> Float[Array, " dofs"]:
-        """−∂U/∂q, generalised elastic forces (nN on positions, aJ on slopes)."""
-        return -jax.grad(self.elastic_energy)(q)
+    def internal_force(self, q: Float[Array, " dofs"], phase=None) -> Float[Array, " dofs"]:
+        """−∂U/∂q, generalised elastic forces (nN on positions, aJ on slopes), at fixed ``phase``."""
+        return -jax.grad(self.elastic_energy)(q, phase)
 
     def mass_matrix(self) -> Float[Array, "dofs dofs"]:
         """Constant consistent mass matrix on the free DOFs."""

@@ -87,11 +87,12 @@ class _Layout:
         diagonal = jnp.zeros((self.nodes, 4, 4)).at[:-1].add(ke[:, :4, :4]).at[1:].add(ke[:, 4:, 4:])
         return BlockTridiagonal(diagonal, ke[:, 4:, :4], ke[:, :4, 4:])
 
-    def stiffness(self, q: Float[Array, " dofs"]) -> BlockTridiagonal:
-        """Elastic tangent stiffness (nN/nm on positions) assembled from the 8×8 element Hessians."""
-        return self.assemble(self.beam.element_stiffness(q))
+    def stiffness(self, q: Float[Array, " dofs"], phase=None) -> BlockTridiagonal:
+        """Elastic tangent stiffness (nN/nm on positions) assembled from the 8×8 element Hessians
+        (at the rippled fractions ``phase`` of a phase state, held fixed)."""
+        return self.assemble(self.beam.element_stiffness(q, phase))
 
-    def tangent(self, q: Float[Array, " dofs"], c, h) -> BlockTridiagonal:
+    def tangent(self, q: Float[Array, " dofs"], c, h, phase=None) -> BlockTridiagonal:
         """Σ_e |c M_e + (h/2) K_e| (|·|: eigenvalues in absolute value), the Newton matrix of the elastic
         part. Where an element's matrix is positive definite this is the exact Jacobian; where it is not
         (on the Maxwell plateau w'' = 0, so the moment × ∂²κ coupling of stretch and curvature makes
@@ -104,7 +105,7 @@ class _Layout:
         adding h g M after the modulus left J indefinite and Newton stagnating (same run)."""
         with jax.ensure_compile_time_eval():
             unit = np.asarray(HermiteMesh(self.beam.mesh.element_length, 1).mass_matrix(1.0))
-        je = (c * self.beam.mass_per_length) * unit[None] + (0.5 * h) * self.beam.element_stiffness(q)
+        je = (c * self.beam.mass_per_length) * unit[None] + (0.5 * h) * self.beam.element_stiffness(q, phase)
         w, v = jnp.linalg.eigh(je)
         return self.assemble(jnp.einsum("eik,ek,ejk->eij", v, jnp.abs(w), v))
 
@@ -184,6 +185,7 @@ class ImplicitMidpoint(diffrax.AbstractSolver):
     linear_solver: str = eqx.field(static=True, default="thomas")
 
     term_structure: ClassVar = MechanicalTerm
+    supports_phase_state: ClassVar[bool] = True
     interpolation_cls: ClassVar[Callable[..., diffrax.LocalLinearInterpolation]] = (
         diffrax.LocalLinearInterpolation
     )
@@ -207,7 +209,8 @@ class ImplicitMidpoint(diffrax.AbstractSolver):
         q0, p0, ((v_last, v_before), iterations) = y0.q, y0.p, solver_state
         rest = system.beam.rest()
 
-        u0 = system.elastic_energy(q0)
+        phase0 = y0.phase  # held fixed through the mechanical step, updated after it
+        u0 = system.elastic_energy(q0, phase0)
         row_weight = weight  # residual rows: nN on positions, aJ on slopes → divide slopes by h_e
 
         def evaluate(q1) -> _Residual:
@@ -216,10 +219,10 @@ class ImplicitMidpoint(diffrax.AbstractSolver):
             def gonzalez(q1):
                 # e = U(q1) − U(q0) + F_int(q_mid)·Δ, the midpoint rule's energy defect; g = e/(ΔᵀMΔ)
                 q_mid, dq = 0.5 * (q0 + q1), q1 - q0
-                internal = system.internal_force(q_mid)
+                internal = system.internal_force(q_mid, phase0)
                 m_dq = layout.free(mass.matvec(layout.nodal(dq)))
                 norm2 = m_dq @ dq
-                g = (system.elastic_energy(q1) - u0 + internal @ dq) / jnp.where(norm2 > 0, norm2, 1.0)
+                g = (system.elastic_energy(q1, phase0) - u0 + internal @ dq) / jnp.where(norm2 > 0, norm2, 1.0)
                 return jnp.where(norm2 > 0, g, 0.0) if self.energy_conserving else 0.0 * g, (internal, m_dq)
 
             if self.energy_conserving:
@@ -237,7 +240,7 @@ class ImplicitMidpoint(diffrax.AbstractSolver):
 
         def factorise(q1, res: _Residual):
             q_mid = 0.5 * (q0 + q1)
-            jacobian = layout.tangent(q_mid, c + h * res.g, h)  # h g M inside the modulus (tangent)
+            jacobian = layout.tangent(q_mid, c + h * res.g, h, phase0)  # h g M inside the modulus (tangent)
             if system.loads:  # static: a system without loads skips the 12 force evaluations
                 jacobian = jacobian + (-0.5 * h) * layout.load_jacobian(system, t_mid, q_mid, res.external)
             return FACTORISATIONS[self.linear_solver](layout.constrain(jacobian))
@@ -308,9 +311,11 @@ class ImplicitMidpoint(diffrax.AbstractSolver):
 
         dq = q1 - q0
         p_mid = layout.free(mass.matvec(layout.nodal(dq))) / h
+        phase1, released = system.update_phase(q1, phase0, h)  # exact: U(q1, λ0) − U(q1, λ1)
         y1 = State(q=q1, p=2.0 * p_mid - p0,
                    work=y0.work + external @ dq,  # F_ext(t_mid, q_mid) from the last line search
-                   dissipated=y0.dissipated + system.damping * (p_mid @ dq))
+                   dissipated=y0.dissipated + system.damping * (p_mid @ dq), phase=phase1,
+                   phase_dissipated=None if phase0 is None else y0.phase_dissipated + released)
         ok = converged & ~bad
         result = diffrax.RESULTS.where(
             ok, diffrax.RESULTS.successful,

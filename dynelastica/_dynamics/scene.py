@@ -6,14 +6,20 @@ import dataclasses
 import time
 
 import diffrax
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from kinetics.nucleation import nucleation_from_spec
+
 from .._beam.beam import CLAMP_DOFS, Beam
+from .._beam.modal import modal_analysis
+from .._beam.phase import PhaseKinetics
 from .._bending.harmonic import HarmonicBending
 from .._bending.phase_transforming import PhaseTransformingBending
 from .._errors import SceneError
+from .._material import kinetic_law
 from .._scene import Scene
 from .initial import mode_state, static_equilibrium, transverse_modes
 from .loads import (
@@ -56,6 +62,8 @@ class DynamicResult:
     wall_time: float
     static: object = None
     status: str = "complete"
+    #: element length of the beam, nm (three-point: of the half model, arc length from the centre)
+    element_length: float = float("nan")
 
 
 def _beam(scene: Scene) -> tuple[Beam, float]:
@@ -63,8 +71,8 @@ def _beam(scene: Scene) -> tuple[Beam, float]:
     tube, g, spec = scene.tube, scene.geometry, scene.dynamic
     if scene.law == "harmonic":
         bending, relaxed = HarmonicBending.from_tube(tube), False
-    else:
-        bending, relaxed = PhaseTransformingBending.from_tube(tube), True
+    else:  # the energetic law: relaxed energy, no phase state; the others: the mixture energy
+        bending, relaxed = PhaseTransformingBending.from_tube(tube), _kinetics(scene) is None
     if scene.problem == "three-point":
         half_span = g["load_at"]
         length = g.get("length", 2.5 * half_span)
@@ -84,6 +92,16 @@ def _beam(scene: Scene) -> tuple[Beam, float]:
             "cantilever: the tube must reach the abscissa ℓ as it bends"
         )
     return Beam.from_tube(tube, bending, length, spec.elements, relaxed, fixed=CLAMP_DOFS), ell
+
+
+def _kinetics(scene: Scene) -> PhaseKinetics | None:
+    """The phase kinetics of a scene whose law carries a phase state, else None."""
+    if scene.law == "harmonic":
+        return None
+    law = kinetic_law(scene.law, scene.law_parameters)
+    if not law.has_phase_state:
+        return None
+    return PhaseKinetics(law, nucleation_from_spec(scene.kinetics.get("nucleation")))
 
 
 def _contact_stiffness(scene: Scene, beam: Beam, ell: float) -> float:
@@ -111,36 +129,22 @@ def _loads(scene: Scene, beam: Beam, ell: float):
     if scene.problem == "cantilever":
         if path.control == "force":
             load = PointForceAtAbscissa(ell, history)
-
-            def reader(system, t, y):
-                return history(t), deflection_at_abscissa(system.beam, y.q, ell)
+            reader = _PathReader("cantilever-force", ell, history, load)
         else:
             load = PrescribedDeflectionAtAbscissa(ell, history, k)
-
-            def reader(system, t, y):
-                return load.contact_force(system.beam, t, y.q), deflection_at_abscissa(system.beam, y.q, ell)
-
+            reader = _PathReader("cantilever-deflection", ell, history, load)
         loads.append(load)
     elif scene.problem == "three-point":
-        support = PrescribedDeflectionAtAbscissa(ell, Constant(0.0), k)
-        loads.append(support)
-
-        def deflection(system, y):
-            return deflection_at_abscissa(system.beam, y.q, ell) - system.beam.assemble(y.q)[0, 1]
-
+        loads.append(PrescribedDeflectionAtAbscissa(ell, Constant(0.0), k))
         if path.control == "force":  # half the total central force on the half model, downwards
             loads.append(
                 NodalForce((0.0, -1.0), PiecewiseLinear.path(0.5 * np.asarray(path.values), spec.duration), 0)
             )
-
-            def reader(system, t, y):
-                return history(t), deflection(system, y)
+            reader = _PathReader("three-point-force", ell, history, None)
         else:
             centre = NodeSpring(PiecewiseLinear.path(-np.asarray(path.values), spec.duration), k, node=0)
             loads.append(centre)
-
-            def reader(system, t, y):
-                return -2.0 * centre.spring_force(system.beam, t, y.q), deflection(system, y)
+            reader = _PathReader("three-point-deflection", ell, history, centre)
     else:  # tip-load
         if path.control != "force":
             raise SceneError(
@@ -149,11 +153,47 @@ def _loads(scene: Scene, beam: Beam, ell: float):
         angle = np.deg2rad(scene.geometry.get("load_angle", 90.0))
         direction = (float(np.cos(angle)), float(np.sin(angle)))
         loads.append(NodalForce(direction, history, -1))
-
-        def reader(system, t, y):
-            return history(t), system.beam.tip(y.q)[1]
-
+        reader = _PathReader("tip-load", ell, history, None)
     return loads, reader
+
+
+class _PathReader(eqx.Module):
+    """Reads (force nN, deflection nm) of the load path off a state. A module, not a closure, so
+    that every run of one scene structure hits the same compiled integration (durations, loads and
+    parameters are its data)."""
+
+    kind: str = eqx.field(static=True)
+    ell: float
+    history: PiecewiseLinear
+    load: object
+
+    def __call__(self, system, t, y):
+        beam, q = system.beam, y.q
+        if self.kind == "tip-load":
+            return self.history(t), beam.tip(q)[1]
+        deflection = deflection_at_abscissa(beam, q, self.ell)
+        if self.kind.startswith("three-point"):
+            deflection = deflection - beam.assemble(q)[0, 1]
+        if self.kind.endswith("-force"):
+            return self.history(t), deflection
+        if self.kind == "cantilever-deflection":
+            return self.load.contact_force(beam, t, q), deflection
+        return -2.0 * self.load.spring_force(beam, t, q), deflection
+
+
+class _Outputs(eqx.Module):
+    """What a dynamic scene saves beyond the standard outputs: the whole tube's rippled length (both
+    halves of a three-point model) and the path quantities."""
+
+    reader: _PathReader | None
+    factor: float = eqx.field(static=True)
+
+    def __call__(self, system, t, y):
+        out = {"rippled_length": self.factor * system.beam.rippled_length(y.q, y.phase)}
+        if self.reader is not None:
+            force, deflection = self.reader(system, t, y)
+            out.update(path_force=force, path_deflection=deflection)
+        return out
 
 
 def build(scene: Scene):
@@ -161,7 +201,7 @@ def build(scene: Scene):
     spec = scene.dynamic
     beam, ell = _beam(scene)
     loads, reader = _loads(scene, beam, ell)
-    system = MechanicalSystem(beam, loads, spec.damping)
+    system = MechanicalSystem(beam, loads, spec.damping, _kinetics(scene))
     if spec.initial_shape == "mode":
         q0 = mode_state(beam, spec.initial_mode, spec.tip_amplitude)
     elif spec.initial_shape == "static":
@@ -176,14 +216,7 @@ def run_dynamic(scene: Scene) -> DynamicResult:
     spec = scene.dynamic
     system, y0, reader = build(scene)
     beam = system.beam
-    factor = 2.0 if scene.problem == "three-point" else 1.0
-
-    def extra(system, t, y):
-        out = {"rippled_length": factor * system.beam.rippled_length(y.q)}  # whole tube (both halves)
-        if reader is not None:
-            force, deflection = reader(system, t, y)
-            out.update(path_force=force, path_deflection=deflection)
-        return out
+    extra = _Outputs(reader, 2.0 if scene.problem == "three-point" else 1.0)
 
     saves = np.linspace(0.0, spec.duration, spec.saves)
     if scene.path is not None:
@@ -200,7 +233,7 @@ def run_dynamic(scene: Scene) -> DynamicResult:
     if spec.dt is not None:
         dt = spec.dt
     elif spec.solver == "implicit":  # accuracy-limited, not stability-limited: a fraction of T₁
-        dt = IMPLICIT_STEPS_FRACTION * 2 * np.pi / float(transverse_modes(beam, count=1)[0][0])
+        dt = IMPLICIT_STEPS_FRACTION * 2 * np.pi / _lowest_frequency(system)
     else:
         dt = stable_step(system)
     start = time.perf_counter()
@@ -238,7 +271,19 @@ def run_dynamic(scene: Scene) -> DynamicResult:
             "rippled_length": np.asarray(out["rippled_length"])[index],
         }
     static = _static_reference(scene) if scene.path is not None else None
-    return DynamicResult(scene, trajectory, modal, path, float(dt), spec.solver, wall, static, status)
+    return DynamicResult(scene, trajectory, modal, path, float(dt), spec.solver, wall, static, status,
+                         float(beam.mesh.element_length))
+
+
+def _lowest_frequency(system: MechanicalSystem) -> float:
+    """ω₁ (rad/ps) of the beam with its supports at rest: the load stiffness −∂F_ext/∂q is included,
+    so that a three-point half model, free to translate but for its support spring, gets the
+    frequency of the supported beam rather than its rigid-body mode (ω = 0)."""
+    rest = system.beam.rest()
+    shift = -jax.jacfwd(lambda q: system.external_force(0.0, q))(rest)
+    omega = np.asarray(modal_analysis(system.beam, rest, None, shift).angular_frequency)
+    omega = omega[np.isfinite(omega) & (omega > 0)]
+    return float(omega.min())
 
 
 def _static_reference(scene: Scene):
@@ -247,7 +292,7 @@ def _static_reference(scene: Scene):
     from .._run import _solve, build_problem
 
     static_scene = dataclasses.replace(scene, mode="static", dynamic=None)
-    return _solve(build_problem(static_scene), material(scene.tube, scene.law), scene.path)
+    return _solve(build_problem(static_scene), material(scene.tube, scene.law, scene.law_parameters), scene.path)
 
 
 def _valid_prefix(trajectory: Trajectory) -> Trajectory:

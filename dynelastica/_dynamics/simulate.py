@@ -51,23 +51,34 @@ class Trajectory(eqx.Module):
     result: diffrax.RESULTS
 
 
-def initial_state(system: MechanicalSystem, q0=None, v0=None) -> State:
+def initial_state(system: MechanicalSystem, q0=None, v0=None, phase=None) -> State:
+    """State at rest (default) or at ``q0`` with velocity ``v0``; with a phase state, ``phase`` (the
+    rippled fractions, (elements, gauss)) defaults to :meth:`MechanicalSystem.initial_phase`."""
     q = system.beam.rest() if q0 is None else jnp.asarray(q0)
     p = jnp.zeros_like(q) if v0 is None else system.beam.mass_matrix() @ jnp.asarray(v0)
     zero = jnp.zeros(())
-    return State(q=q, p=p, work=zero, dissipated=zero)
+    if system.kinetics is None:
+        if phase is not None:
+            raise DynelasticaError("phase given for a system without a phase state (no kinetics)")
+        return State(q=q, p=p, work=zero, dissipated=zero)
+    phase = system.initial_phase(q) if phase is None else jnp.asarray(phase, dtype=float)
+    return State(q=q, p=p, work=zero, dissipated=zero, phase=phase, phase_dissipated=zero)
 
 
 def _standard_outputs(system: MechanicalSystem, t, y: State) -> dict[str, Array]:
     beam = system.beam
-    return dict(
+    out = dict(
         tip_displacement=beam.tip(y.q) - beam.tip(beam.rest()),
         kinetic=system.kinetic_energy(y.p),
-        elastic=system.elastic_energy(y.q),
+        elastic=system.elastic_energy(y.q, y.phase),
         external_work=y.work,
         dissipated=y.dissipated,
-        rippled_length=beam.rippled_length(y.q),
+        rippled_length=beam.rippled_length(y.q, y.phase),
     )
+    if y.phase is not None:  # boundary dissipation is part of the total, and also kept apart
+        out.update(dissipated=y.dissipated + y.phase_dissipated, phase_dissipated=y.phase_dissipated,
+                   phase=y.phase)
+    return out
 
 
 @eqx.filter_jit
@@ -133,6 +144,11 @@ def simulate(
     if not (np.isfinite(duration) and duration > 0):
         raise DynelasticaError(f"dynamics.duration must be > 0 ps; got {duration!r}")
     solver = VelocityVerlet() if solver is None else solver
+    if y0.phase is not None and not getattr(solver, "supports_phase_state", False):
+        raise DynelasticaError(
+            f"{type(solver).__name__} cannot evolve a phase state (law {type(system.kinetics.law).__name__}); "
+            "use the Verlet (default) or implicit solver"
+        )
     controller = diffrax.ConstantStepSize() if stepsize_controller is None else stepsize_controller
     dt = stable_step(system) if dt is None else float(dt)
     if not (np.isfinite(dt) and dt > 0):

@@ -7,6 +7,11 @@ Equations of motion on the free DOFs q with momenta p = M q̇ (M constant):
 with mass-proportional structural damping γ (1/ps; modal damping ratio ζ_n = γ / (2 ω_n)). The state
 also carries the work of the external loads W (Ẇ = F_ext · q̇) and the energy dissipated by damping D
 (Ḋ = γ pᵀ M⁻¹ p), so that every run has its energy audit: KE + U + D − W is constant.
+
+A law with a phase state (frictional, viscous, …) adds the rippled fraction λ of every Gauss point
+and the energy its boundaries dissipate, D_φ = ∫ f·ṡ dt; U is then U(q, λ) and the audit reads
+KE + U + D + D_φ − W = const. λ is not part of the vector field: the solvers that support it
+(Verlet, implicit midpoint) update it after each mechanical step (dynelastica/_beam/phase.py).
 """
 
 from __future__ import annotations
@@ -18,17 +23,24 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._beam.beam import Beam
+from .._beam.phase import PhaseKinetics, update_phase
+from .._bending.phase_transforming import PhaseTransformingBending
 from .._custom_types import Scalar
+from .._errors import DynelasticaError
 from .loads import AbstractLoad
 
 
 class State(eqx.Module):
-    """Dynamic state: coordinates q, momenta p = M q̇, external work W (aJ), dissipated energy D (aJ)."""
+    """Dynamic state: coordinates q, momenta p = M q̇, external work W (aJ), energy dissipated by
+    structural damping D (aJ); with a phase state, the rippled fractions λ (elements, gauss) and the
+    energy dissipated by the phase boundaries D_φ (aJ), else None."""
 
     q: Float[Array, " dofs"]
     p: Float[Array, " dofs"]
     work: Scalar
     dissipated: Scalar
+    phase: Float[Array, "elements gauss"] | None = None
+    phase_dissipated: Scalar | None = None
 
 
 class MechanicalSystem(eqx.Module):
@@ -39,17 +51,22 @@ class MechanicalSystem(eqx.Module):
         loads: tuple of loads (each an :class:`AbstractLoad`).
         damping: γ, mass-proportional damping rate, 1/ps (≥ 0).
         inverse_mass: M⁻¹ on the free DOFs (precomputed once: M is constant).
+        kinetics: the phase kinetics (law + nucleation) of a law with a phase state, else None.
     """
 
     beam: Beam
     loads: tuple[AbstractLoad, ...]
     damping: Scalar
     inverse_mass: Float[Array, "dofs dofs"]
+    kinetics: PhaseKinetics | None
 
-    def __init__(self, beam: Beam, loads=(), damping=0.0):
+    def __init__(self, beam: Beam, loads=(), damping=0.0, kinetics: PhaseKinetics | None = None):
+        if kinetics is not None and (beam.relaxed or not isinstance(beam.bending, PhaseTransformingBending)):
+            raise DynelasticaError("a phase state needs the (unrelaxed) phase-transforming bending law")
         self.beam = beam
         self.loads = tuple(loads)
         self.damping = jnp.asarray(damping, dtype=float)
+        self.kinetics = kinetics
         # Dense M⁻¹: measured cheaper than a banded solve for every mesh we offer (≤ 256 elements),
         # where one matvec costs less than the elastic force (docs/benchmarks.md).
         self.inverse_mass = jnp.linalg.inv(beam.mass_matrix())
@@ -57,8 +74,23 @@ class MechanicalSystem(eqx.Module):
     def velocity(self, p):
         return self.inverse_mass @ p
 
-    def internal_force(self, q):
-        return self.beam.internal_force(q)
+    def internal_force(self, q, phase=None):
+        return self.beam.internal_force(q, phase)
+
+    def update_phase(self, q, phase, dt):
+        """(new phase, energy released aJ) after a step of ``dt`` ps at coordinates ``q``; the phase
+        unchanged and 0 without a phase state."""
+        if self.kinetics is None or phase is None:
+            return phase, jnp.zeros(())
+        return update_phase(self.beam, self.kinetics, self.beam.strains(q)[1], phase, dt)
+
+    def initial_phase(self, q):
+        """The phase of a start at ``q`` from smooth material: only where the smooth well is destroyed
+        the cells are (partly) rippled. None without a phase state."""
+        if self.kinetics is None:
+            return None
+        curvature = self.beam.strains(q)[1]
+        return update_phase(self.beam, self.kinetics, curvature, jnp.zeros_like(curvature), 0.0)[0]
 
     def external_force(self, t, q):
         force = jnp.zeros(self.beam.dofs)
@@ -69,17 +101,22 @@ class MechanicalSystem(eqx.Module):
     def kinetic_energy(self, p):
         return 0.5 * p @ self.velocity(p)
 
-    def elastic_energy(self, q):
-        return self.beam.elastic_energy(q)
+    def elastic_energy(self, q, phase=None):
+        return self.beam.elastic_energy(q, phase)
 
     def derivative(self, t, state: State) -> State:
+        """The vector field of the mechanical state; a phase state is held fixed (its update is a
+        separate step of the solvers that support it)."""
         v = self.velocity(state.p)
         external = self.external_force(t, state.q)
+        frozen = jax.tree_util.tree_map(jnp.zeros_like, (state.phase, state.phase_dissipated))
         return State(
             q=v,
-            p=self.internal_force(state.q) + external - self.damping * state.p,
+            p=self.internal_force(state.q, state.phase) + external - self.damping * state.p,
             work=external @ v,
             dissipated=self.damping * (state.p @ v),
+            phase=frozen[0],
+            phase_dissipated=frozen[1],
         )
 
 

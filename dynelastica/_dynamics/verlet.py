@@ -12,6 +12,10 @@ One step of size h (F = F_int + F_ext):
     p ← e^{−γh/2} p                        (dissipated += ΔKE)
 and the external work increment is h/2 (F_ext(t0, q0) + F_ext(t1, q1)) · M⁻¹p_half, the discrete
 counterpart of ∫F_ext·q̇ dt that makes the discrete energy balance close to O(h²).
+
+With a phase state, the phase is updated at q1 after the drift (λ0 → λ1, the energy released
+U(q1, λ0) − U(q1, λ1) added to the boundary dissipation) and the second kick uses F_int(q1, λ1):
+the update costs no extra force evaluation.
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ class VelocityVerlet(diffrax.AbstractSolver):
     """Kick–drift–kick Verlet for :class:`MechanicalTerm` (fixed steps: use ``ConstantStepSize``)."""
 
     term_structure: ClassVar = MechanicalTerm
+    supports_phase_state: ClassVar[bool] = True
     interpolation_cls: ClassVar[Callable[..., diffrax.LocalLinearInterpolation]] = (
         diffrax.LocalLinearInterpolation
     )
@@ -46,7 +51,7 @@ class VelocityVerlet(diffrax.AbstractSolver):
 
     def init(self, terms, t0, t1, y0, args):
         system = _system(terms)
-        return (system.internal_force(y0.q), system.external_force(t0, y0.q), system.velocity(y0.p))
+        return (system.internal_force(y0.q, y0.phase), system.external_force(t0, y0.q), system.velocity(y0.p))
 
     def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
         system = _system(terms)
@@ -60,13 +65,16 @@ class VelocityVerlet(diffrax.AbstractSolver):
         p_half = decay * y0.p + 0.5 * h * (internal0 + external0)
         v_half = system.velocity(p_half)
         q1 = y0.q + h * v_half
-        internal1, external1 = system.internal_force(q1), system.external_force(t1, q1)
+        phase1, released = system.update_phase(q1, y0.phase, h)
+        internal1, external1 = system.internal_force(q1, phase1), system.external_force(t1, q1)
         p1 = p_half + 0.5 * h * (internal1 + external1)
         work = y0.work + 0.5 * h * (external0 + external1) @ v_half
         v1 = system.velocity(p1)
         dissipated = dissipated + loss * 0.5 * (p1 @ v1)
 
-        y1 = State(q=q1, p=decay * p1, work=work, dissipated=dissipated)
+        phase_dissipated = None if y0.phase_dissipated is None else y0.phase_dissipated + released
+        y1 = State(q=q1, p=decay * p1, work=work, dissipated=dissipated, phase=phase1,
+                   phase_dissipated=phase_dissipated)
         dense_info = dict(y0=y0, y1=y1)
         return y1, None, dense_info, (internal1, external1, decay * v1), diffrax.RESULTS.successful
 

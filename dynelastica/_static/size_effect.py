@@ -52,15 +52,17 @@ def size_effect(
     span_ratio: float = 8.0,
     max_deflection_ratio: float = 0.3,
     points: int = 200,
+    parameters: dict | None = None,
 ) -> list[SizeEffectEntry]:
     """Three-point bending with half-span ℓ = span_ratio·b up to central deflection
-    max_deflection_ratio·ℓ, for each tube, under ``law`` and the harmonic law."""
+    max_deflection_ratio·ℓ, for each tube, under ``law`` (with its kinetic ``parameters``) and the
+    harmonic law."""
     entries = []
     for tube in tubes:
         half_span = span_ratio * float(tube.diameter)
         problem = ThreePoint(half_span)
         path = LoadPath.piecewise_linear("deflection", [0.0, max_deflection_ratio * half_span], points)
-        mat = make_material(tube, law)
+        mat = make_material(tube, law, parameters)
         sol = _solve(problem, mat, path)
         harm = _solve(problem, make_material(tube, "harmonic"), path)
         nucleation_half_force = mat.advance_moment / half_span

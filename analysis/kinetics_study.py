@@ -1,0 +1,182 @@
+"""Kinetic laws in the dynamic beam: rate limits and dissipation per cycle (issue [3/4]).
+
+The 20-walled cantilever cycle 0 → 40 → 0 nN at ℓ = 112 nm (tube 150 nm, implicit solver, structural
+damping γ = 4e-3 1/ps), under each law with a phase state:
+
+1. frictional, durations D: deviation from the static frictional loop (deflection of the peak,
+   rippled length of ℓ) and the boundary dissipation per cycle against the static loop area
+   (f_M − f_m) × max rippled length;
+2. viscous (no thresholds), at one slow duration, η → 0: deviation from the static energetic curve;
+3. viscous at fixed η over durations: dissipation per cycle from the energetic 0 (slow) towards the
+   frictional loop (fast).
+
+Prints markdown tables (run time warm and first call = compile + run, steps; the fixed-step solvers
+reject no step) and writes docs/figures/kinetics_rate_limit.png.
+
+Usage: python analysis/kinetics_study.py [--elements 12] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import time
+
+import numpy as np
+
+import dynelastica as d
+from dynelastica._dynamics.scene import run_dynamic
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+TUBE = d.Tube.from_preset("20-walled")
+BENDING = d.PhaseTransformingBending.from_tube(TUBE)
+
+SCENE = """
+mode = "dynamic"
+problem = "cantilever"
+law = "{law}"
+[tube]
+preset = "20-walled"
+[geometry]
+load_at = 112.0
+length = 150.0
+[discretisation]
+elements = {elements}
+[dynamics]
+duration = {duration}
+solver = "implicit"
+dt = {dt}
+damping = 4.0e-3
+progress = false
+saves = 41
+[path]
+force = [0.0, 40.0, 0.0]
+points = 20
+"""
+
+
+#: largest step, ps: a tenth of the mode-1 period (645 ps); slow motion is resolved far better
+MAX_DT = 64.0
+
+
+def run(law, duration, elements, steps_per_save, kinetics=""):
+    # at least ``steps_per_save`` steps between saves and dt ≤ MAX_DT; saves on step times (the
+    # audit is exact there)
+    per_save = max(steps_per_save, int(np.ceil(duration / 40 / MAX_DT)))
+    dt = duration / 40 / per_save
+    scene = d.parse_scene(SCENE.format(law=law, duration=duration, elements=elements, dt=dt) + kinetics)
+    start = time.perf_counter()
+    result = run_dynamic(scene)
+    return result, time.perf_counter() - start
+
+
+def deviation(result):
+    static, path = result.static, result.path
+    peak = np.max(np.abs(static.deflection))
+    return (float(np.max(np.abs(path["deflection"] - np.asarray(static.deflection))) / peak),
+            float(np.max(np.abs(path["rippled_length"] - np.asarray(static.rippled_length))) / 112.0))
+
+
+def dissipation(result):
+    return float(result.trajectory.outputs["phase_dissipated"][-1])
+
+
+def audit(result):
+    out = result.trajectory.outputs
+    total = (np.asarray(out["kinetic"]) + np.asarray(out["elastic"]) + np.asarray(out["dissipated"])
+             - np.asarray(out["external_work"]))
+    return float(np.max(np.abs(total - total[0])) / np.max(np.asarray(out["kinetic"]) + np.asarray(out["elastic"])))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--elements", type=int, default=12)
+    parser.add_argument("--quick", action="store_true", help="fewer durations")
+    args = parser.parse_args()
+    n = args.elements
+    durations = [1e4, 4e4, 1.6e5] if args.quick else [1e4, 2e4, 4e4, 8e4, 1.6e5, 3.2e5]
+    static_area = None
+
+    print(f"## 1. Frictional cycle against the static frictional loop ({n} elements, implicit, dt = min(T₁/10, duration/400))\n")
+    print("| duration (ps) | steps | first call (s) | warm (s) | deflection error (of peak) | "
+          "rippled length error (of ℓ) | dissipated / loop area | audit |")
+    print("|---|---|---|---|---|---|---|---|")
+    fr_rows = []
+    for duration in durations:
+        result, first = run("frictional", duration, n, 10)
+        _, warm = run("frictional", duration, n, 10)
+        if static_area is None:
+            static_area = float(BENDING.max_driving_force - BENDING.min_driving_force) * float(
+                np.max(result.static.rippled_length))
+        e = deviation(result)
+        ratio = dissipation(result) / static_area
+        fr_rows.append((duration, *e, ratio))
+        print(f"| {duration:.3g} | {int(result.trajectory.steps)} | {first:.1f} | {warm:.1f} | {e[0]:.3e} | "
+              f"{e[1]:.3e} | {ratio:.4f} | {audit(result):.1e} |", flush=True)
+    durs, defl, rip, ratio = map(np.asarray, zip(*fr_rows, strict=True))
+    print(f"\nfitted: deflection error ∝ rate^{np.polyfit(np.log(1 / durs), np.log(defl), 1)[0]:.2f}; "
+          f"static loop area {static_area:.2f} aJ\n")
+
+    slow = durations[-2]
+    print(f"## 2. Viscous (no thresholds) at {slow:.3g} ps, η → 0, against the static energetic curve\n")
+    print("| η (aJ·ps/nm²) | deflection error (of peak) | rippled length error (of ℓ) | dissipated (aJ) | audit |")
+    print("|---|---|---|---|---|")
+    eta_rows = []
+    for eta in (10.0, 1.0, 0.1, 0.01):
+        result, _ = run("viscous", slow, n, 10, f"[kinetics]\neta = {eta}\n")
+        e = deviation(result)
+        eta_rows.append((eta, *e, dissipation(result)))
+        print(f"| {eta:g} | {e[0]:.3e} | {e[1]:.3e} | {dissipation(result):.3f} | {audit(result):.1e} |", flush=True)
+    energetic, _ = run("energetic", slow, n, 10)
+    e = deviation(energetic)
+    print(f"| (energetic law, relaxed energy) | {e[0]:.3e} | {e[1]:.3e} | 0 | {audit(energetic):.1e} |\n")
+
+    eta = 1.0
+    print(f"## 3. Viscous η = {eta:g}: boundary dissipation per cycle against loading rate\n")
+    print("| duration (ps) | loading rate (nN/ps) | dissipated (aJ) | of the frictional loop area |")
+    print("|---|---|---|---|")
+    rate_rows = []
+    for duration in [2e3, 5e3] + durations:
+        result, _ = run("viscous", duration, n, 10, f"[kinetics]\neta = {eta}\n")
+        rate_rows.append((80.0 / duration, dissipation(result)))
+        print(f"| {duration:.3g} | {80.0 / duration:.3g} | {dissipation(result):.3f} | "
+              f"{dissipation(result) / static_area:.3f} |", flush=True)
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4), layout="constrained")
+    ax = axes[0]
+    ax.loglog(80.0 / durs, defl, "o-", label="deflection / peak")
+    ax.loglog(80.0 / durs, rip, "s--", label="rippled length / ℓ")
+    ax.set(xlabel="loading rate (nN/ps)", ylabel="deviation from the static frictional loop",
+           title="frictional: rate → 0")
+    ax.legend(fontsize=8)
+    ax = axes[1]
+    etas, edefl, erip, ediss = map(np.asarray, zip(*eta_rows, strict=True))
+    ax.loglog(etas, edefl, "o-", label="deflection / peak")
+    ax.loglog(etas, np.maximum(erip, 1e-6), "s--", label="rippled length / ℓ")
+    ax.set(xlabel="η (aJ·ps/nm²)", ylabel="deviation from the static energetic curve",
+           title=f"viscous at {slow:.3g} ps: η → 0")
+    ax.legend(fontsize=8)
+    ax = axes[2]
+    rates, diss = map(np.asarray, zip(*rate_rows, strict=True))
+    ax.semilogx(rates, diss, "o-", label=f"viscous η = {eta:g}")
+    ax.axhline(static_area, color="0.4", ls=":", label="static frictional loop area")
+    ax.axhline(0.0, color="0.7", lw=0.8)
+    ax.set(xlabel="loading rate (nN/ps)", ylabel="boundary dissipation per cycle (aJ)",
+           title="dissipation: energetic → frictional")
+    ax.legend(fontsize=8)
+    for a in axes:
+        a.grid(alpha=0.3, which="both")
+    out = ROOT / "docs" / "figures" / "kinetics_rate_limit.png"
+    fig.savefig(out, dpi=130)
+    print(f"\nwrote {out}")
+
+
+if __name__ == "__main__":
+    start = time.perf_counter()
+    main()
+    print(f"total {time.perf_counter() - start:.0f} s")
