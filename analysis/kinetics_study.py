@@ -127,9 +127,7 @@ def main() -> None:
         e = deviation(result)
         eta_rows.append((eta, *e, dissipation(result)))
         print(f"| {eta:g} | {e[0]:.3e} | {e[1]:.3e} | {dissipation(result):.3f} | {audit(result):.1e} |", flush=True)
-    energetic, _ = run("energetic", slow, n, 10)
-    e = deviation(energetic)
-    print(f"| (energetic law, relaxed energy) | {e[0]:.3e} | {e[1]:.3e} | 0 | {audit(energetic):.1e} |\n")
+    print()
 
     eta = 1.0
     print(f"## 3. Viscous η = {eta:g}: boundary dissipation per cycle against loading rate\n")
@@ -142,12 +140,25 @@ def main() -> None:
         print(f"| {duration:.3g} | {80.0 / duration:.3g} | {dissipation(result):.3f} | "
               f"{dissipation(result) / static_area:.3f} |", flush=True)
 
+    print(f"\n## 4. Mesh refinement at {durations[-1]:.3g} ps (frictional, and viscous η = {eta:g})\n")
+    print("| elements | law | deflection error (of peak) | rippled length error (of ℓ) | dissipated (aJ) | "
+          "of the frictional loop area | warm (s) |")
+    print("|---|---|---|---|---|---|---|")
+    mesh_rows = []
+    for elements in (6, 12, 24, 48):
+        for law, extra in (("frictional", ""), ("viscous", f"[kinetics]\neta = {eta}\n")):
+            result, wall = run(law, durations[-1], elements, 10, extra)
+            e = deviation(result)
+            mesh_rows.append((elements, law, *e, dissipation(result)))
+            print(f"| {elements} | {law} | {e[0]:.3e} | {e[1]:.3e} | {dissipation(result):.3f} | "
+                  f"{dissipation(result) / static_area:.4f} | {wall:.1f} |", flush=True)
+
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4), layout="constrained")
+    fig, axes = plt.subplots(1, 4, figsize=(17, 4), layout="constrained")
     ax = axes[0]
     ax.loglog(80.0 / durs, defl, "o-", label="deflection / peak")
     ax.loglog(80.0 / durs, rip, "s--", label="rippled length / ℓ")
@@ -169,6 +180,15 @@ def main() -> None:
     ax.set(xlabel="loading rate (nN/ps)", ylabel="boundary dissipation per cycle (aJ)",
            title="dissipation: energetic → frictional")
     ax.legend(fontsize=8)
+    ax = axes[3]
+    for law, marker in (("frictional", "o"), ("viscous", "s")):
+        rows = [r for r in mesh_rows if r[1] == law]
+        el = np.asarray([r[0] for r in rows], dtype=float)
+        ax.loglog(el, [r[2] for r in rows], marker + "-", label=f"{law}: deflection / peak")
+        ax.loglog(el, [r[3] for r in rows], marker + "--", label=f"{law}: rippled length / ℓ")
+    ax.set(xlabel="elements", ylabel="deviation from the static solution",
+           title=f"mesh refinement at {durations[-1]:.3g} ps")
+    ax.legend(fontsize=7)
     for a in axes:
         a.grid(alpha=0.3, which="both")
     out = ROOT / "docs" / "figures" / "kinetics_rate_limit.png"

@@ -55,7 +55,10 @@ def main() -> None:
     )
     parser.add_argument("--durations", type=float, nargs="+", default=[1e4, 4e4, 1.6e5])
     parser.add_argument("--out", default=str(ROOT / "docs" / "figures" / "rate_limit.png"))
+    parser.add_argument("--plot-only", action="store_true", help="draw the figure from analysis/results only")
     args = parser.parse_args()
+    if args.plot_only:
+        args.scenes = []
     print(
         "| scene | duration (ps) | loading rate | steps | run time (s) | error (of peak) | rippled length error (of ℓ) |"
     )
@@ -98,7 +101,8 @@ def main() -> None:
     fig, ax = plt.subplots(figsize=(6.4, 4.4), layout="constrained")
     for name, (rates, err, rip, _units) in curves.items():
         ax.loglog(rates, err, "o-", label=f"{name}: force/deflection")
-        ax.loglog(rates, np.maximum(rip, 1e-12), "s--", label=f"{name}: rippled length / ℓ")
+        if np.max(rip) > 0:  # a harmonic scene never ripples
+            ax.loglog(rates, rip, "s--", label=f"{name}: rippled length / ℓ")
     ax.axhline(5e-3, color="0.5", lw=0.8, ls=":")
     ax.set_xlabel("loading rate (path units per ps)")
     ax.set_ylabel("largest deviation from the static solution")

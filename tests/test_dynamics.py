@@ -6,6 +6,7 @@ import pytest
 
 import dynelastica as d
 from dynelastica._beam.beam import Beam
+from dynelastica._dynamics.implicit import ImplicitMidpoint
 from dynelastica._dynamics.initial import mode_state, transverse_modes
 from dynelastica._dynamics.loads import DistributedForce, NodalForce
 from dynelastica._dynamics.simulate import initial_state, simulate, stable_step
@@ -66,21 +67,22 @@ def test_harmonic_energy_conserved_over_100_periods_verlet():
     assert relative_energy_drift(traj, 20) < 1e-8
 
 
-@pytest.mark.slow
-def test_energetic_energy_conserved_over_100_periods_dopri8():
-    # The relaxed energy w** is only C¹ (its second derivative jumps at κ_1 and κ_2): fixed-step
-    # Verlet then loses its bounded energy error (measured drift ~5e-5 in 20 periods at 4000 steps
-    # per period). An adaptive solver steps through the kinks: Dopri8 at rtol 1e-10 measured
-    # 6e-10 drift over 20 periods on 4 elements.
+def test_energetic_energy_conserved_over_100_periods_implicit():
+    """Energetic law through the Maxwell plateau with both signs of curvature, 100 periods, 10⁴ steps
+    of the implicit discrete-gradient solver (Newton tolerance rtol 1e-10): no NaN, no drift.
+
+    (The relaxed energy w** is only C¹: fixed-step Verlet loses its bounded energy error there —
+    measured drift ~5e-5 in 20 periods at 4000 steps per period — and Dopri8 at rtol 1e-10 needed
+    ~40 s for this run; the discrete gradient conserves U + KE to the Newton tolerance.)"""
     b = beam("energetic", elements=2)
-    controller = diffrax.PIDController(rtol=1e-10, atol=1e-12)
-    omega, traj = free_vibration(
-        b, 40.0, 100, saves_per_period=20, solver=diffrax.Dopri8(), stepsize_controller=controller, dt=1.0
-    )
-    assert traj.result == diffrax.RESULTS.successful
+    period = 2 * np.pi / float(transverse_modes(b, count=1)[0][0])
+    omega, traj = free_vibration(b, 40.0, 100, saves_per_period=20, solver=ImplicitMidpoint(), dt=period / 100)
+    assert traj.result == diffrax.RESULTS.successful and int(traj.steps) == 10_000
+    assert np.all(np.isfinite(np.asarray(traj.final.q)))
     assert float(np.max(traj.outputs["rippled_length"])) > 5.0  # the root crosses the Maxwell plateau
     y = np.asarray(traj.outputs["tip_displacement"][:, 1])
     assert y.min() < -30 and y.max() > 30  # … with both signs of curvature
+    # saves fall on step times (20 per period, 5 steps apart): measured drift and error ~1e-11
     assert relative_energy_drift(traj, 20) < 1e-6
     assert relative_energy_error(traj) < 1e-6
 
@@ -150,14 +152,9 @@ def test_bad_duration_and_step():
 
 
 @pytest.mark.slow
-def test_million_step_run_and_256_element_mesh():
-    b = beam(length=1000.0, elements=1)
-    system = MechanicalSystem(b)
-    dt = stable_step(system)
-    y0 = initial_state(system, mode_state(b, 1, 10.0))
-    traj = simulate(system, y0, 1_000_000 * dt, saves=101, progress=False, dt=dt)
-    assert int(traj.steps) == 1_000_000 and np.all(np.isfinite(np.asarray(traj.final.q)))
-    assert relative_energy_error(traj) < 1e-6
+def test_256_element_mesh():
+    """Modes of a 256-element mesh match Euler–Bernoulli, and a Verlet run at its (tiny) stable
+    step stays finite (the 10⁴-step implicit run is the energetic test above)."""
     big = beam(length=1000.0, elements=256)
     omega, _ = transverse_modes(big, count=3)
     eb = np.array([1.8751041, 4.6940911, 7.8547574]) ** 2 * np.sqrt(

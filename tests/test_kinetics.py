@@ -66,15 +66,20 @@ def test_viscous_limits_and_bad_input():
         pytest.approx(float(BENDING.max_smooth_moment), rel=1e-9))
 
 
+@jax.jit
+def _moment_and_gradients(k, lam):
+    dk, dl = jax.vmap(jax.grad(lambda a, b: mixture.mixture_energy(BENDING, a, b), argnums=(0, 1)))(k, lam)
+    return mixture.mixture_moment(BENDING, k, lam), dk, dl
+
+
 def test_mixture_energy_identities():
     k = jnp.asarray(np.geomspace(1e-2, 50, 40) * KD)
     for lam in (0.0, 0.3, 0.7, 1.0):
         lam = jnp.full_like(k, lam)
-        m = mixture.mixture_moment(BENDING, k, lam)
+        m, dk, dl = _moment_and_gradients(k, lam)
         # (M1) holds, and ∂W/∂κ = M, ∂W/∂λ = −f(M)
         kl, kh = m / BENDING.bending_stiffness, BENDING.rippled_curvature(m)
         np.testing.assert_allclose((1 - lam) * kl + lam * kh, k, rtol=1e-13)
-        dk, dl = jax.vmap(jax.grad(lambda a, b: mixture.mixture_energy(BENDING, a, b), argnums=(0, 1)))(k, lam)
         np.testing.assert_allclose(dk, m, rtol=1e-12)
         np.testing.assert_allclose(dl, -mixture.extended_driving_force(BENDING, m), rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(mixture.mixture_energy(BENDING, k, 0.0), 0.5 * BENDING.bending_stiffness * k**2,

@@ -101,12 +101,12 @@ def test_frictional_results_file(frictional, tmp_path):
         assert b[0] == pytest.approx(float(np.max(f["phase/rippled_length"][:])), abs=1e-6)
 
 
-def test_viscous_law_between_energetic_and_frictional():
+def test_viscous_law_between_energetic_and_frictional(frictional):
     """At the same (slow) loading the viscous law's boundary dissipation lies between the energetic
     0 and the frictional loop, and falls with η (measured 4.9 aJ at η = 5, 1.9 aJ at η = 0.2, against
     52.8 aJ frictional)."""
     results = {eta: run_dynamic(scene("viscous", 4e4, f"[kinetics]\neta = {eta}\n")) for eta in (5.0, 0.2)}
-    fr = run_dynamic(scene("frictional", 4e4))
+    fr = frictional[4e4]
     dissipated = {eta: float(r.trajectory.outputs["phase_dissipated"][-1]) for eta, r in results.items()}
     frictional_loss = float(fr.trajectory.outputs["phase_dissipated"][-1])
     assert 0 < dissipated[0.2] < dissipated[5.0] < frictional_loss
@@ -115,9 +115,14 @@ def test_viscous_law_between_energetic_and_frictional():
 
 
 def test_a_law_from_one_file_runs_in_a_scene():
-    """kinetics/power_law.py is the docs' example: registered by its file alone."""
-    r = run_dynamic(scene("power-law", 1e4, "[kinetics]\neta = 1.0\nexponent = 0.5\n"))
-    assert r.status == "complete" and audit(r) < 1e-9
+    """kinetics/power_law.py is the docs' example: registered by its file alone. Run with the Verlet
+    solver (the other phase-state solver; cheaper to compile), a fast 2e3 ps cycle."""
+    text = SCENE.format(law="power-law", duration=2e3).replace('solver = "implicit"', 'solver = "verlet"')
+    text = text.replace("dt = 31.25", "") + "[kinetics]\neta = 1.0\nexponent = 0.5\n"
+    r = run_dynamic(d.parse_scene(text))
+    assert r.status == "complete" and r.solver == "verlet"
+    # Verlet's audit closes to O(h²): measured 1.6e-7 of the peak energy
+    assert audit(r) < 1e-6
     assert float(r.trajectory.outputs["phase_dissipated"][-1]) > 0
 
 

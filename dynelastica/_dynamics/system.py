@@ -29,6 +29,9 @@ from .._custom_types import Scalar
 from .._errors import DynelasticaError
 from .loads import AbstractLoad
 
+#: meshes above this many elements solve M⁻¹p by block Thomas (see MechanicalSystem.__init__)
+BANDED_MASS_ELEMENTS = 128
+
 
 class State(eqx.Module):
     """Dynamic state: coordinates q, momenta p = M q̇, external work W (aJ), energy dissipated by
@@ -50,14 +53,17 @@ class MechanicalSystem(eqx.Module):
         beam: the discretised beam.
         loads: tuple of loads (each an :class:`AbstractLoad`).
         damping: γ, mass-proportional damping rate, 1/ps (≥ 0).
-        inverse_mass: M⁻¹ on the free DOFs (precomputed once: M is constant).
+        inverse_mass: M⁻¹ on the free DOFs (precomputed once: M is constant), or None above
+            ``BANDED_MASS_ELEMENTS`` elements, where ``mass_factors`` (a block-Thomas factorisation
+            of the block-tridiagonal M) solves instead.
         kinetics: the phase kinetics (law + nucleation) of a law with a phase state, else None.
     """
 
     beam: Beam
     loads: tuple[AbstractLoad, ...]
     damping: Scalar
-    inverse_mass: Float[Array, "dofs dofs"]
+    inverse_mass: Float[Array, "dofs dofs"] | None
+    mass_factors: object
     kinetics: PhaseKinetics | None
 
     def __init__(self, beam: Beam, loads=(), damping=0.0, kinetics: PhaseKinetics | None = None):
@@ -67,12 +73,25 @@ class MechanicalSystem(eqx.Module):
         self.loads = tuple(loads)
         self.damping = jnp.asarray(damping, dtype=float)
         self.kinetics = kinetics
-        # Dense M⁻¹: measured cheaper than a banded solve for every mesh we offer (≤ 256 elements),
-        # where one matvec costs less than the elastic force (docs/benchmarks.md).
-        self.inverse_mass = jnp.linalg.inv(beam.mass_matrix())
+        # M⁻¹p: the dense product up to BANDED_MASS_ELEMENTS elements, a block-Thomas solve of the
+        # block-tridiagonal M above (O(N) instead of O(N²)); measured per product, under load:
+        # 16 / 64 / 128 / 256 elements: dense 24 / 32 / 80 / 568 µs, block Thomas 75 / 75 / 86 / 83 µs.
+        if beam.mesh.elements > BANDED_MASS_ELEMENTS:
+            from .banded import BlockThomas
+            from .implicit import _Layout
+
+            layout = _Layout(beam)
+            self.inverse_mass, self.mass_factors = None, BlockThomas(layout.constrain(layout.mass()))
+        else:
+            self.inverse_mass, self.mass_factors = jnp.linalg.inv(beam.mass_matrix()), None
 
     def velocity(self, p):
-        return self.inverse_mass @ p
+        if self.mass_factors is None:
+            return self.inverse_mass @ p
+        from .implicit import _Layout
+
+        layout = _Layout(self.beam)
+        return layout.free(self.mass_factors.solve(layout.nodal(p)))
 
     def internal_force(self, q, phase=None):
         return self.beam.internal_force(q, phase)

@@ -13,9 +13,11 @@ One step of size h (F = F_int + F_ext):
 and the external work increment is h/2 (F_ext(t0, q0) + F_ext(t1, q1)) · M⁻¹p_half, the discrete
 counterpart of ∫F_ext·q̇ dt that makes the discrete energy balance close to O(h²).
 
-With a phase state, the phase is updated at q1 after the drift (λ0 → λ1, the energy released
-U(q1, λ0) − U(q1, λ1) added to the boundary dissipation) and the second kick uses F_int(q1, λ1):
-the update costs no extra force evaluation.
+With a phase state, the whole kick–drift–kick sees λ0 and the phase is updated at q1 afterwards
+(λ0 → λ1, the energy released U(q1, λ0) − U(q1, λ1) added to the boundary dissipation); the next
+step's first kick needs F_int(q1, λ1), one more force evaluation per step. (Updating between the drift
+and the second kick saves it, but the trapezoidal work of that step then mixes λ0 and λ1: measured
+audit 1.1e-4 of the peak energy on a power-law cycle, against the O(h²) of the split scheme.)
 """
 
 from __future__ import annotations
@@ -65,12 +67,15 @@ class VelocityVerlet(diffrax.AbstractSolver):
         p_half = decay * y0.p + 0.5 * h * (internal0 + external0)
         v_half = system.velocity(p_half)
         q1 = y0.q + h * v_half
-        phase1, released = system.update_phase(q1, y0.phase, h)
-        internal1, external1 = system.internal_force(q1, phase1), system.external_force(t1, q1)
+        internal1, external1 = system.internal_force(q1, y0.phase), system.external_force(t1, q1)
         p1 = p_half + 0.5 * h * (internal1 + external1)
         work = y0.work + 0.5 * h * (external0 + external1) @ v_half
         v1 = system.velocity(p1)
         dissipated = dissipated + loss * 0.5 * (p1 @ v1)
+        # phase update after the mechanical step, at q1 (the kicks of this step saw λ0 only)
+        phase1, released = system.update_phase(q1, y0.phase, h)
+        if y0.phase is not None:
+            internal1 = system.internal_force(q1, phase1)  # the next step's first kick
 
         phase_dissipated = None if y0.phase_dissipated is None else y0.phase_dissipated + released
         y1 = State(q=q1, p=decay * p1, work=work, dissipated=dissipated, phase=phase1,
