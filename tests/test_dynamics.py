@@ -6,10 +6,11 @@ import pytest
 
 import dynelastica as d
 from dynelastica._beam.beam import Beam
+from dynelastica._beam.modal import modal_analysis
 from dynelastica._dynamics.implicit import ImplicitMidpoint
 from dynelastica._dynamics.initial import mode_state, transverse_modes
 from dynelastica._dynamics.loads import DistributedForce, NodalForce
-from dynelastica._dynamics.simulate import initial_state, simulate, stable_step
+from dynelastica._dynamics.simulate import STABILITY_FRACTION, initial_state, simulate, stable_step
 from dynelastica._dynamics.system import MechanicalSystem
 from dynelastica._dynamics.time_functions import Harmonic, PiecewiseLinear
 from dynelastica._io import energy_balance
@@ -156,16 +157,23 @@ def test_256_element_mesh():
     """Modes of a 256-element mesh match Euler–Bernoulli, and a Verlet run at its (tiny) stable
     step stays finite (the 10⁴-step implicit run is the energetic test above)."""
     big = beam(length=1000.0, elements=256)
-    omega, _ = transverse_modes(big, count=3)
+    modes = modal_analysis(big)  # one eigen-solve for the check, the mode shape and the stable step
+    shapes, frequency = np.asarray(modes.shapes), np.asarray(modes.angular_frequency)
+    transverse = np.isin(big.free % 4, (1, 3))
+    m = np.asarray(big.mass_matrix())
+    weight = np.einsum("im,ij,jm->m", shapes * transverse[:, None], m, shapes * transverse[:, None])
+    omega = frequency[weight > 0.5][:3]
     eb = np.array([1.8751041, 4.6940911, 7.8547574]) ** 2 * np.sqrt(
         float(TUBE.bending_stiffness) / (float(TUBE.mass_per_length) * 1000.0**4)
     )
-    assert np.all(np.abs(np.asarray(omega) / eb - 1) < 1e-6)
-    system = MechanicalSystem(big)
+    assert np.all(np.abs(omega / eb - 1) < 1e-6)
+    system = MechanicalSystem(big)  # above 128 elements M⁻¹p is a block-Thomas solve
+    dt = STABILITY_FRACTION * 2.0 / np.nanmax(frequency)
     traj = simulate(
         system,
         initial_state(system, mode_state(big, 1, 10.0)),
-        200 * stable_step(system),
+        200 * dt,
+        dt=dt,
         saves=11,
         progress=False,
     )
