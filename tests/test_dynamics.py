@@ -178,3 +178,15 @@ def test_256_element_mesh():
         progress=False,
     )
     assert np.all(np.isfinite(np.asarray(traj.final.q)))
+
+
+def test_banded_mass_solve_matches_dense():
+    """Above BANDED_MASS_ELEMENTS, M⁻¹p is a block-Thomas solve: the same numbers as the dense solve."""
+    from dynelastica._dynamics.system import BANDED_MASS_ELEMENTS
+
+    b = beam(length=1000.0, elements=BANDED_MASS_ELEMENTS + 1)
+    system = MechanicalSystem(b)
+    assert system.inverse_mass is None
+    p = np.random.default_rng(3).normal(size=b.dofs)
+    np.testing.assert_allclose(system.velocity(p), np.linalg.solve(np.asarray(b.mass_matrix()), p),
+                               rtol=1e-11, atol=1e-11 * np.max(np.abs(np.linalg.solve(np.asarray(b.mass_matrix()), p))))

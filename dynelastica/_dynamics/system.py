@@ -30,7 +30,7 @@ from .._errors import DynelasticaError
 from .loads import AbstractLoad
 
 #: meshes above this many elements solve M⁻¹p by block Thomas (see MechanicalSystem.__init__)
-BANDED_MASS_ELEMENTS = 128
+BANDED_MASS_ELEMENTS = 64
 
 
 class State(eqx.Module):
@@ -75,7 +75,9 @@ class MechanicalSystem(eqx.Module):
         self.kinetics = kinetics
         # M⁻¹p: the dense product up to BANDED_MASS_ELEMENTS elements, a block-Thomas solve of the
         # block-tridiagonal M above (O(N) instead of O(N²)); measured per product, under load:
-        # 16 / 64 / 128 / 256 elements: dense 24 / 32 / 80 / 568 µs, block Thomas 75 / 75 / 86 / 83 µs.
+        # 16 / 64 / 128 / 256 elements: dense 24 / 32 / 80 / 568 µs, block Thomas 75 / 75 / 86 / 83 µs;
+        # per Verlet step (analysis/bench_dynamics.py --steps-cost) at 128 elements 156 µs dense
+        # against 61 µs banded (two products per step and the cache), hence the switch above 64.
         if beam.mesh.elements > BANDED_MASS_ELEMENTS:
             from .banded import BlockThomas
             from .implicit import _Layout
