@@ -233,10 +233,11 @@ def parse_scene(text: str, *, source: str = "<scene>") -> Scene:
     kinetics_table = dict(_table(data, "kinetics"))
     if law == "harmonic" and kinetics_table:
         raise SceneError("[kinetics] is not used with law = 'harmonic'")
+    phase_state = False
     if law != "harmonic":
         nucleation = kinetics_table.pop("nucleation", None)
-        try:
-            kinetic_law(law, kinetics_table)  # validates the parameters (names the field)
+        try:  # validates the parameters (names the field)
+            phase_state = kinetic_law(law, kinetics_table).has_phase_state
             if nucleation is not None:
                 nucleation_from_spec(nucleation)
         except DynelasticaError as error:
@@ -277,8 +278,7 @@ def parse_scene(text: str, *, source: str = "<scene>") -> Scene:
                 f"{', '.join(DYNAMIC_PROBLEMS)}"
             )
         dynamic = _parse_dynamic(data)
-        if law != "harmonic" and kinetic_law(law, {k: v for k, v in kinetics_table.items() if k != "nucleation"}
-                                             ).has_phase_state and dynamic.solver not in PHASE_SOLVERS:
+        if phase_state and dynamic.solver not in PHASE_SOLVERS:
             raise SceneError(
                 f"dynamics.solver = {dynamic.solver!r} cannot evolve the phase state of law = {law!r}; "
                 f"choose one of {', '.join(PHASE_SOLVERS)}"

@@ -49,25 +49,22 @@ class UserLaw(AbstractRateDependentLaw):
         f = jnp.asarray(driving_force, dtype=float)
         if self.mobility is not None:
             return self.mobility(f)
-        solver = optx.Bisection(rtol=1e-12, atol=1e-12, expand_if_necessary=False)
-
-        def invert(target):
-            sol = optx.root_find(lambda v, _: self.drag_function(v) - target, solver, jnp.zeros(()),
-                                 options=dict(lower=-MAX_SPEED, upper=MAX_SPEED), max_steps=200, throw=False)
-            return sol.value
-
-        return jnp.vectorize(invert)(f) if f.ndim else invert(f)
+        return _inverse(self.drag_function, f, MAX_SPEED)
 
     def drag(self, velocity, bending):
         v = jnp.asarray(velocity, dtype=float)
         if self.drag_function is not None:
             return self.drag_function(v)
-        solver = optx.Bisection(rtol=1e-12, atol=1e-12, expand_if_necessary=False)
-        big = jnp.abs(bending.max_driving_force) * 1e6
+        return _inverse(self.mobility, v, jnp.abs(bending.max_driving_force) * 1e6)
 
-        def invert(target):
-            sol = optx.root_find(lambda f, _: self.mobility(f) - target, solver, jnp.zeros(()),
-                                 options=dict(lower=-big, upper=big), max_steps=200, throw=False)
-            return sol.value
 
-        return jnp.vectorize(invert)(v) if v.ndim else invert(v)
+def _inverse(function, targets, bound):
+    """x with function(x) = target for each target, by bisection on [−bound, bound] (monotone function)."""
+    solver = optx.Bisection(rtol=1e-12, atol=1e-12, expand_if_necessary=False)
+
+    def invert(target):
+        sol = optx.root_find(lambda x, _: function(x) - target, solver, jnp.zeros(()),
+                             options=dict(lower=-bound, upper=bound), max_steps=200, throw=False)
+        return sol.value
+
+    return jnp.vectorize(invert)(targets) if targets.ndim else invert(targets)

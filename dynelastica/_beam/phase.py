@@ -83,13 +83,15 @@ def _neighbours(x, pad):
 
 
 def _band(bending: PhaseTransformingBending, k):
-    """(M_lo, M_hi): the moments the cell at |κ| = k may carry, with λ(M_lo) = λ_hi, λ(M_hi) = λ_lo."""
+    """(M_lo, M_hi, forced smooth, forced rippled) of the cells at |κ| = k: the moments they may carry,
+    with λ(M_lo) = λ_hi and λ(M_hi) = λ_lo, and where they are too little curved to hold rippled
+    material or too curved to hold smooth material."""
     b, c, a = bending.bending_stiffness, bending.rippling_prefactor, bending.exponent
     pure_h = a * c * k ** (a - 1.0)  # M of a fully rippled cell
     pure_l = b * k  # M of a fully smooth cell
     lo = jnp.clip(jnp.maximum(bending.min_rippled_moment, pure_h), None, bending.max_smooth_moment)
     hi = jnp.clip(jnp.minimum(bending.max_smooth_moment, pure_l), bending.min_rippled_moment, None)
-    return lo, jnp.maximum(hi, lo)
+    return lo, jnp.maximum(hi, lo), pure_l <= bending.min_rippled_moment, pure_h >= bending.max_smooth_moment
 
 
 def _fraction(bending, k, m):
@@ -104,11 +106,7 @@ def update_phase(beam, kinetics: PhaseKinetics, curvature, fraction, dt) -> tupl
     bending = beam.bending
     ell = cell_lengths(beam)
     k = jnp.abs(curvature)
-    # cells too little curved to hold rippled material / too curved to hold smooth material
-    forced_smooth = bending.bending_stiffness * k <= bending.min_rippled_moment
-    forced_rippled = (bending.exponent * bending.rippling_prefactor * k ** (bending.exponent - 1.0)
-                      >= bending.max_smooth_moment)
-    lo, hi = _band(bending, k)
+    lo, hi, forced_smooth, forced_rippled = _band(bending, k)
     lam_lo, lam_hi = _fraction(bending, k, hi), _fraction(bending, k, lo)
     confined = jnp.clip(fraction, lam_lo, lam_hi)  # step 1: well destruction
     if not isinstance(kinetics.law, AbstractRateIndependentLaw):
@@ -164,11 +162,6 @@ def _kinetic_step(beam, kinetics, k, fraction, lo, hi, ell, dt):
     m = jnp.where(r_b >= 0, b, jnp.where(r_a <= 0, a, m))  # roots at the bracket ends
     # NaN marks the cells the law does not move: well destruction only
     return jnp.where(v_c != 0, _fraction(bending, k, m), jnp.nan)
-
-
-def rippled_length(beam, fraction) -> Scalar:
-    """Σ ℓ_g λ_g, nm."""
-    return jnp.sum(cell_lengths(beam) * fraction)
 
 
 def boundaries(fraction: np.ndarray, element_length: float, max_boundaries: int = 8) -> np.ndarray:

@@ -28,21 +28,17 @@ KE + U + D − W is then constant to the Newton tolerance (measured ≤ 2e-9 of 
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import ClassVar
-
 import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from diffrax._term import WrapTerm  # not re-exported; needed to unwrap our own term
 from jaxtyping import Array, Float
 
 from .._beam.beam import Beam
 from .._beam.mesh import HermiteMesh
 from .banded import FACTORISATIONS, BlockTridiagonal
-from .system import MechanicalSystem, MechanicalTerm, State
+from .system import AbstractMechanicalSolver, MechanicalSystem, State, system_of
 
 
 # --- the beam's operators in nodal block form -------------------------------------------------------
@@ -146,14 +142,8 @@ class _Residual(eqx.Module):
     floor: Array  # roundoff level of ``merit``
 
 
-def _system(terms) -> MechanicalSystem:
-    # diffeqsolve wraps the term (to handle the direction of time); integration here is forward.
-    while isinstance(terms, WrapTerm):
-        terms = terms.term
-    return terms.system
 
-
-class ImplicitMidpoint(diffrax.AbstractSolver):
+class ImplicitMidpoint(AbstractMechanicalSolver):
     """Implicit midpoint / discrete gradient for :class:`MechanicalTerm`, fixed steps (use
     ``ConstantStepSize``), order 2, A-stable: the step is set by the accuracy wanted on the slow modes,
     not by ω_max. Each step Newton-solves R(q1) = 0 (module docstring) with the block-tridiagonal
@@ -184,24 +174,15 @@ class ImplicitMidpoint(diffrax.AbstractSolver):
     energy_conserving: bool = eqx.field(static=True, default=True)
     linear_solver: str = eqx.field(static=True, default="thomas")
 
-    term_structure: ClassVar = MechanicalTerm
-    supports_phase_state: ClassVar[bool] = True
-    interpolation_cls: ClassVar[Callable[..., diffrax.LocalLinearInterpolation]] = (
-        diffrax.LocalLinearInterpolation
-    )
-
-    def order(self, terms):
-        return 2
-
     def init(self, terms, t0, t1, y0: State, args):
         # Solver state: the mean velocities Δ/h (nm/ps) of the last two steps, for the predictor, and
         # the running count of Newton iterations (read it with ``SaveAt(solver_state=True)``); before
         # the first step both are M⁻¹p0. Once per run, so the system's dense M⁻¹ is fine here.
-        v = _system(terms).velocity(y0.p)
+        v = system_of(terms).velocity(y0.p)
         return (v, v), jnp.array(0)
 
     def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
-        system = _system(terms)
+        system = system_of(terms)
         layout = _Layout(system.beam)
         h = t1 - t0
         t_mid, c = t0 + 0.5 * h, 2.0 / h + system.damping
@@ -324,6 +305,3 @@ class ImplicitMidpoint(diffrax.AbstractSolver):
         y1 = jax.tree_util.tree_map(lambda new, old: jnp.where(ok, new, old), y1, y0)
         velocities = (jnp.where(ok, dq / h, v_last), jnp.where(ok, v_last, v_before))
         return y1, None, dict(y0=y0, y1=y1), (velocities, iterations + count), result
-
-    def func(self, terms, t0, y0, args):
-        return terms.vf(t0, y0, args)

@@ -66,13 +66,13 @@ class DynamicResult:
     element_length: float = float("nan")
 
 
-def _beam(scene: Scene) -> tuple[Beam, float]:
-    """The beam and the path abscissa ℓ (nm) of a dynamic scene."""
+def _beam(scene: Scene, kinetics: PhaseKinetics | None) -> tuple[Beam, float]:
+    """The beam and the path abscissa ℓ (nm) of a dynamic scene (``kinetics``: its phase kinetics)."""
     tube, g, spec = scene.tube, scene.geometry, scene.dynamic
     if scene.law == "harmonic":
         bending, relaxed = HarmonicBending.from_tube(tube), False
     else:  # the energetic law: relaxed energy, no phase state; the others: the mixture energy
-        bending, relaxed = PhaseTransformingBending.from_tube(tube), _kinetics(scene) is None
+        bending, relaxed = PhaseTransformingBending.from_tube(tube), kinetics is None
     if scene.problem == "three-point":
         half_span = g["load_at"]
         length = g.get("length", 2.5 * half_span)
@@ -199,9 +199,10 @@ class _Outputs(eqx.Module):
 def build(scene: Scene):
     """(system, initial state, path reader, path times) of a dynamic scene."""
     spec = scene.dynamic
-    beam, ell = _beam(scene)
+    kinetics = _kinetics(scene)
+    beam, ell = _beam(scene, kinetics)
     loads, reader = _loads(scene, beam, ell)
-    system = MechanicalSystem(beam, loads, spec.damping, _kinetics(scene))
+    system = MechanicalSystem(beam, loads, spec.damping, kinetics)
     if spec.initial_shape == "mode":
         q0 = mode_state(beam, spec.initial_mode, spec.tip_amplitude)
     elif spec.initial_shape == "static":

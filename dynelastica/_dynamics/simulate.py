@@ -13,7 +13,7 @@ from jaxtyping import Array, Float
 
 from .._beam.modal import modal_analysis
 from .._errors import DynelasticaError
-from .system import MechanicalSystem, MechanicalTerm, State
+from .system import AbstractMechanicalSolver, MechanicalSystem, MechanicalTerm, State
 from .verlet import VelocityVerlet
 
 #: Default bound on the number of steps. A constant (not derived from the duration) so that changing
@@ -144,7 +144,7 @@ def simulate(
     if not (np.isfinite(duration) and duration > 0):
         raise DynelasticaError(f"dynamics.duration must be > 0 ps; got {duration!r}")
     solver = VelocityVerlet() if solver is None else solver
-    if y0.phase is not None and not getattr(solver, "supports_phase_state", False):
+    if y0.phase is not None and not isinstance(solver, AbstractMechanicalSolver):
         raise DynelasticaError(
             f"{type(solver).__name__} cannot evolve a phase state (law {type(system.kinetics.law).__name__}); "
             "use the Verlet (default) or implicit solver"

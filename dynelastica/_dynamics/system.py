@@ -16,10 +16,14 @@ KE + U + D + D_φ − W = const. λ is not part of the vector field: the solvers
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import ClassVar
+
 import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+from diffrax._term import WrapTerm  # not re-exported; needed to unwrap our own term
 from jaxtyping import Array, Float
 
 from .._beam.beam import Beam
@@ -155,3 +159,27 @@ class MechanicalTerm(diffrax.AbstractTerm):
 
     def prod(self, vf, control):
         return jax.tree_util.tree_map(lambda leaf: leaf * control, vf)
+
+
+class AbstractMechanicalSolver(diffrax.AbstractSolver):
+    """Base of the solvers written for :class:`MechanicalTerm` (Verlet, implicit midpoint): fixed
+    steps, second order, linear dense output; they update a phase state after each step."""
+
+    term_structure: ClassVar = MechanicalTerm
+    interpolation_cls: ClassVar[Callable[..., diffrax.LocalLinearInterpolation]] = (
+        diffrax.LocalLinearInterpolation
+    )
+
+    def order(self, terms):
+        return 2
+
+    def func(self, terms, t0, y0, args):
+        return terms.vf(t0, y0, args)
+
+
+def system_of(terms) -> MechanicalSystem:
+    """The :class:`MechanicalSystem` inside the (wrapped) term a solver receives."""
+    # diffeqsolve wraps the term (to handle the direction of time); integration here is forward.
+    while isinstance(terms, WrapTerm):
+        terms = terms.term
+    return terms.system

@@ -22,41 +22,21 @@ audit 1.1e-4 of the peak energy on a power-law cycle, against the O(h²) of the 
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import ClassVar
-
 import diffrax
 import jax.numpy as jnp
-from diffrax._term import WrapTerm  # not re-exported; needed to unwrap our own term
 
-from .system import MechanicalTerm, State
-
-
-def _system(terms):
-    # diffeqsolve wraps the term (to handle the direction of time); integration here is forward.
-    while isinstance(terms, WrapTerm):
-        terms = terms.term
-    return terms.system
+from .system import AbstractMechanicalSolver, State, system_of
 
 
-class VelocityVerlet(diffrax.AbstractSolver):
+class VelocityVerlet(AbstractMechanicalSolver):
     """Kick–drift–kick Verlet for :class:`MechanicalTerm` (fixed steps: use ``ConstantStepSize``)."""
 
-    term_structure: ClassVar = MechanicalTerm
-    supports_phase_state: ClassVar[bool] = True
-    interpolation_cls: ClassVar[Callable[..., diffrax.LocalLinearInterpolation]] = (
-        diffrax.LocalLinearInterpolation
-    )
-
-    def order(self, terms):
-        return 2
-
     def init(self, terms, t0, t1, y0, args):
-        system = _system(terms)
+        system = system_of(terms)
         return (system.internal_force(y0.q, y0.phase), system.external_force(t0, y0.q), system.velocity(y0.p))
 
     def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
-        system = _system(terms)
+        system = system_of(terms)
         internal0, external0, velocity0 = solver_state
         h = t1 - t0
         decay = jnp.exp(-0.5 * system.damping * h)
@@ -82,6 +62,3 @@ class VelocityVerlet(diffrax.AbstractSolver):
                    phase_dissipated=phase_dissipated)
         dense_info = dict(y0=y0, y1=y1)
         return y1, None, dense_info, (internal1, external1, decay * v1), diffrax.RESULTS.successful
-
-    def func(self, terms, t0, y0, args):
-        return terms.vf(t0, y0, args)
