@@ -12,7 +12,11 @@ Figures written, as ``<stem>_<figure>.png``:
   contacts for the forest), with the harmonic reference dashed when it was stored;
 - ``rippled_length``: rippled arc length and load against path point;
 - ``shape``: the stored deformed centrelines, coloured by phase;
-- ``size_effect``: F/F_harmonic against δ/ℓ for each tube of a size-effect study.
+- ``size_effect``: F/F_harmonic against δ/ℓ for each tube of a size-effect study;
+- ``time_series``, ``energy``: tip motion and the energy audit of a dynamic run;
+- ``backbone``: frequency against tip amplitude of a resonance scene (the harmonic backbone dashed),
+  with B_eff/B and the damping ratio where stored; ``bias``: frequency against a static bias force;
+- ``sweep``: response amplitude against drive frequency, up- and down-sweeps.
 """
 
 from __future__ import annotations
@@ -80,6 +84,10 @@ class _Results:
     size_effect: dict[str, tuple[_Series, dict[str, Any]]] | None = None
     static: _Series | None = None
     dynamic: dict[str, np.ndarray] | None = None
+    resonance: _Series | None = None
+    resonance_attrs: dict[str, Any] | None = None
+    resonance_harmonic: _Series | None = None
+    sweep: _Series | None = None
 
     @property
     def problem(self) -> str:
@@ -98,7 +106,7 @@ def _text(value: Any) -> Any:
 def _read_series(group: h5py.Group) -> _Series:
     data, units = {}, {}
     for name, item in group.items():
-        if isinstance(item, h5py.Dataset):
+        if isinstance(item, h5py.Dataset) and item.dtype.kind in "fiub":
             data[name] = np.asarray(item[()], dtype=float)
             if "units" in item.attrs:
                 units[name] = str(_text(item.attrs["units"]))
@@ -129,6 +137,13 @@ def _read(h5_path: pathlib.Path) -> _Results:
                 results.dynamic[f"energy_{name}"] = np.asarray(ds[()])
             if isinstance(f.get("phase/rippled_length"), h5py.Dataset):
                 results.dynamic["rippled_length"] = np.asarray(f["phase/rippled_length"][()])
+        if isinstance(f.get("resonance"), h5py.Group):
+            results.resonance = _read_series(f["resonance"])
+            results.resonance_attrs = {k: _text(v) for k, v in f["resonance"].attrs.items()}
+            if isinstance(f.get("resonance/harmonic"), h5py.Group):
+                results.resonance_harmonic = _read_series(f["resonance/harmonic"])
+        if isinstance(f.get("sweep"), h5py.Group):
+            results.sweep = _read_series(f["sweep"])
         if isinstance(f.get("size_effect"), h5py.Group):
             results.size_effect = {
                 name: (_read_series(g), {k: _text(v) for k, v in g.attrs.items()})
@@ -445,6 +460,86 @@ def _energy(results: _Results) -> Figure | None:
     return fig
 
 
+MHZ = 1e6 / (2 * np.pi)  # rad/ps → MHz
+
+
+def _backbone(results: _Results) -> Figure | None:
+    """Resonance scenes: frequency (MHz) and B_eff/B against tip amplitude."""
+    res = results.resonance
+    if res is None or res.get("amplitude") is None or res.get("amplitude").size == 0:
+        return None
+    a, w = res.get("amplitude"), res.get("angular_frequency")
+    omega1 = float(results.resonance_attrs.get("linear_angular_frequency", np.nan))
+    zeta = res.get("damping_ratio")
+    fig, axes = plt.subplots(
+        2 if zeta is None else 3,
+        1,
+        figsize=(6.4, 7.0 if zeta is None else 9.0),
+        sharex=True,
+        layout="constrained",
+    )
+    order = np.argsort(a)
+    law = str(results.attrs.get("law", ""))
+    axes[0].plot(
+        a[order],
+        w[order] * MHZ,
+        "o-",
+        color=RIPPLED_COLOUR,
+        label=f"{law} ({results.resonance_attrs.get('method', '')})",
+    )
+    axes[1].plot(a[order], (w[order] / omega1) ** 2, "o-", color=RIPPLED_COLOUR, label=law)
+    h = results.resonance_harmonic
+    if h is not None and h.get("amplitude") is not None:
+        ho = np.argsort(h.get("amplitude"))
+        ha, hw = h.get("amplitude")[ho], h.get("angular_frequency")[ho]
+        axes[0].plot(ha, hw * MHZ, "s--", color=SMOOTH_COLOUR, label=HARMONIC_LABEL)
+        axes[1].plot(ha, (hw / omega1) ** 2, "s--", color=SMOOTH_COLOUR, label=HARMONIC_LABEL)
+    a0 = float(results.resonance_attrs.get("rippling_amplitude", np.nan))
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        if np.isfinite(a0):
+            ax.axvline(a0, color="0.5", lw=0.8, ls=":")
+    axes[0].axhline(omega1 * MHZ, color="0.5", lw=0.8)
+    axes[0].set_ylabel("frequency (MHz)")
+    axes[0].legend(fontsize=8)
+    axes[0].set_title(_title(results, "backbone"), fontsize=10)
+    axes[1].set_ylabel("B_eff / B = (ω/ω₁)²")
+    if zeta is not None:
+        axes[2].plot(a[order], zeta[order], "o-", color="k")
+        axes[2].set_ylabel("damping ratio ζ")
+    axes[-1].set_xlabel("tip amplitude (nm)" + ("; dotted: rippling amplitude" if np.isfinite(a0) else ""))
+    return fig
+
+
+def _bias(results: _Results) -> Figure | None:
+    res = results.resonance
+    if res is None or res.get("bias") is None:
+        return None
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), layout="constrained")
+    ax.plot(res.get("bias"), res.get("bias_angular_frequency") * MHZ, "o-", color="k")
+    ax.set_xlabel("static bias force (nN/nm)")
+    ax.set_ylabel("small-oscillation frequency (MHz)")
+    ax.grid(alpha=0.3)
+    ax.set_title(_title(results, "frequency under a DC bias"), fontsize=10)
+    return fig
+
+
+def _sweep(results: _Results) -> Figure | None:
+    sw = results.sweep
+    if sw is None or sw.get("drive_frequency") is None:
+        return None
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), layout="constrained")
+    f = sw.get("drive_frequency") * MHZ
+    ax.plot(f, sw.get("amplitude_up"), color=RIPPLED_COLOUR, label="up-sweep")
+    ax.plot(f, sw.get("amplitude_down"), color=SMOOTH_COLOUR, ls="--", label="down-sweep")
+    ax.set_xlabel("drive frequency (MHz)")
+    ax.set_ylabel("tip amplitude (nm)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title(_title(results, "driven sweep"), fontsize=10)
+    return fig
+
+
 _FIGURES = {
     "force_deflection": _force_deflection,
     "rippled_length": _rippled_length,
@@ -452,6 +547,9 @@ _FIGURES = {
     "size_effect": _size_effect,
     "time_series": _time_series,
     "energy": _energy,
+    "backbone": _backbone,
+    "bias": _bias,
+    "sweep": _sweep,
 }
 
 

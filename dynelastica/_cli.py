@@ -24,6 +24,7 @@ def _summary(result) -> list[str]:
 
     from ._dynamics.scene import DynamicResult
     from ._io import energy_balance
+    from ._resonance.scene import ResonanceResult
     from ._run import StudyResult
 
     scene = result.scene
@@ -31,6 +32,44 @@ def _summary(result) -> list[str]:
         f"problem {scene.problem}, law {scene.law}, mode {scene.mode}"
         + (f", tube {scene.tube.name}" if scene.tube else "")
     ]
+    if isinstance(result, ResonanceResult):
+        lines.append(
+            f"linear frequency {result.linear_angular_frequency * 1e6 / (2 * np.pi):.4f} MHz "
+            f"(Euler–Bernoulli {result.euler_bernoulli * 1e6 / (2 * np.pi):.4f} MHz); "
+            f"method {result.method}; {result.wall_time:.1f} s"
+        )
+        if np.isfinite(result.rippling_amplitude):
+            lines.append(
+                f"rippling starts at a tip amplitude of {result.rippling_amplitude:.2f} nm (first mode)"
+            )
+        if result.amplitude.size:
+            harmonic = result.harmonic
+            head = f"{'amplitude nm':>12} {'frequency MHz':>14} {'B_eff/B':>9}"
+            head += f" {'harmonic MHz':>13}" if harmonic is not None else ""
+            head += f" {'damping ζ':>10}" if result.damping_ratio is not None else ""
+            lines.append(head + "  method")
+            for k, (a, w) in enumerate(zip(result.amplitude, result.angular_frequency, strict=False)):
+                row = f"{a:12.3f} {w * 1e6 / (2 * np.pi):14.4f} {result.stiffness_ratio[k]:9.5f}"
+                if harmonic is not None:
+                    row += f" {harmonic.angular_frequency[k] * 1e6 / (2 * np.pi):13.4f}"
+                if result.damping_ratio is not None:
+                    row += f" {result.damping_ratio[k]:10.3e}"
+                lines.append(row + f"  {result.point_method[k]}")
+        if result.bias is not None:
+            lines.append(f"{'bias nN/nm':>11} {'tip nm':>9} {'frequency MHz':>14}")
+            for b, y, w in zip(
+                result.bias, result.bias_deflection, result.bias_angular_frequency, strict=False
+            ):
+                lines.append(f"{b:11.4g} {y:9.3f} {w * 1e6 / (2 * np.pi):14.4f}")
+        if result.sweep is not None:
+            from ._resonance.sweep import peak
+
+            (wu, au), (wd, ad) = peak(result.sweep)
+            lines.append(
+                f"sweep peaks: up {wu * 1e6 / (2 * np.pi):.4f} MHz at {au:.3f} nm, "
+                f"down {wd * 1e6 / (2 * np.pi):.4f} MHz at {ad:.3f} nm"
+            )
+        return lines
     if isinstance(result, DynamicResult):
         traj = result.trajectory
         out = traj.outputs

@@ -12,6 +12,7 @@ from . import __version__
 from ._beam.mesh import GAUSS_WEIGHTS
 from ._beam.phase import boundaries
 from ._dynamics.scene import DynamicResult
+from ._resonance.scene import ResonanceResult
 from ._run import StaticResult, StudyResult
 from ._static.base import PathSolution
 
@@ -57,17 +58,37 @@ def _write_dynamic(f: h5py.File, result) -> None:
     phase = f.create_group("phase")
     _dataset(phase, "rippled_length", out["rippled_length"], "nm", "over time")
     if "phase" in out:  # a law with a phase state
-        _dataset(energy, "phase_dissipated", out["phase_dissipated"], "aJ",
-                 "dissipated by the phase boundaries (f·ṡ), included in dissipated")
+        _dataset(
+            energy,
+            "phase_dissipated",
+            out["phase_dissipated"],
+            "aJ",
+            "dissipated by the phase boundaries (f·ṡ), included in dissipated",
+        )
         cells = np.asarray(out["phase"])  # (time, elements, gauss)
         beam_h = result.element_length
         weights = np.asarray(GAUSS_WEIGHTS)
-        _dataset(phase, "element_fraction", cells @ weights, "1",
-                 "rippled fraction of each element over time, (time, elements)")
-        _dataset(phase, "cell_fraction", cells, "1",
-                 "rippled fraction of each Gauss cell (length w_g h), (time, elements, gauss)")
-        _dataset(phase, "boundaries", np.stack([boundaries(c, beam_h) for c in cells]) if len(cells) else
-                 np.zeros((0, 8)), "nm", "phase-boundary arc lengths over time, NaN-padded, (time, 8)")
+        _dataset(
+            phase,
+            "element_fraction",
+            cells @ weights,
+            "1",
+            "rippled fraction of each element over time, (time, elements)",
+        )
+        _dataset(
+            phase,
+            "cell_fraction",
+            cells,
+            "1",
+            "rippled fraction of each Gauss cell (length w_g h), (time, elements, gauss)",
+        )
+        _dataset(
+            phase,
+            "boundaries",
+            np.stack([boundaries(c, beam_h) for c in cells]) if len(cells) else np.zeros((0, 8)),
+            "nm",
+            "phase-boundary arc lengths over time, NaN-padded, (time, 8)",
+        )
     if result.modal_angular_frequency is not None:
         _dataset(
             f.create_group("modal"),
@@ -87,6 +108,51 @@ def _write_dynamic(f: h5py.File, result) -> None:
     f.attrs["dt"] = result.dt
     f.attrs["steps"] = int(traj.steps)
     f.attrs["wall_time"] = result.wall_time
+
+
+def _write_resonance(f: h5py.File, result) -> None:
+    g = f.create_group("resonance")
+    g.attrs["method"] = result.method
+    g.attrs["linear_angular_frequency"] = result.linear_angular_frequency
+    g.attrs["euler_bernoulli_angular_frequency"] = result.euler_bernoulli
+    g.attrs["rippling_amplitude"] = result.rippling_amplitude
+    g.attrs["wall_time"] = result.wall_time
+    if result.amplitude.size:
+        _dataset(g, "amplitude", result.amplitude, "nm", "largest transverse tip displacement over a cycle")
+        _dataset(g, "angular_frequency", result.angular_frequency, "rad/ps", "NaN where none was found")
+        _dataset(
+            g,
+            "stiffness_ratio",
+            result.stiffness_ratio,
+            "-",
+            "B_eff/B = (omega/omega_1)^2, omega_1 the linear frequency at rest",
+        )
+        g.create_dataset("point_method", data=np.array(result.point_method, dtype=h5py.string_dtype()))
+        if result.damping_ratio is not None:
+            _dataset(g, "damping_ratio", result.damping_ratio, "-", "from the logarithmic decrement")
+    if result.harmonic is not None:
+        h = g.create_group("harmonic")
+        _dataset(h, "amplitude", result.harmonic.amplitude, "nm")
+        _dataset(
+            h, "angular_frequency", result.harmonic.angular_frequency, "rad/ps", "harmonic law, shooting"
+        )
+    if result.bias is not None:
+        _dataset(g, "bias", result.bias, "nN/nm", "static uniform transverse force")
+        _dataset(
+            g,
+            "bias_angular_frequency",
+            result.bias_angular_frequency,
+            "rad/ps",
+            "small oscillations about the biased equilibrium",
+        )
+        _dataset(g, "bias_deflection", result.bias_deflection, "nm", "static tip deflection")
+    if result.sweep is not None:
+        s = f.create_group("sweep")
+        _dataset(s, "drive_frequency", result.sweep.drive_frequency, "rad/ps")
+        _dataset(
+            s, "amplitude_up", result.sweep.amplitude_up, "nm", "largest |tip y| per drive cycle, up-sweep"
+        )
+        _dataset(s, "amplitude_down", result.sweep.amplitude_down, "nm", "down-sweep")
 
 
 def energy_balance(outputs) -> np.ndarray:
@@ -121,6 +187,8 @@ def save(result: StaticResult | StudyResult, filename: str | os.PathLike) -> pat
             f.attrs["tube"] = scene.tube.name
         if isinstance(result, DynamicResult):
             _write_dynamic(f, result)
+        elif isinstance(result, ResonanceResult):
+            _write_resonance(f, result)
         elif isinstance(result, StudyResult):
             root = f.create_group("size_effect")
             for entry in result.entries:

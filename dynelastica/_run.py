@@ -104,6 +104,10 @@ def solve_scene(scene: Scene):
     Returns a :class:`StaticResult`, a :class:`StudyResult` (size effect) or a
     :class:`~dynelastica.DynamicResult`.
     """
+    if scene.mode == "dynamic" and (scene.dynamic.resonance is not None or scene.dynamic.drive is not None):
+        from ._resonance.scene import run_resonance
+
+        return run_resonance(scene)
     if scene.mode == "dynamic":
         from ._dynamics.scene import run_dynamic
 
@@ -111,8 +115,10 @@ def solve_scene(scene: Scene):
     if scene.problem == "size-effect":
         s = scene.study
         return StudyResult(
-            scene, size_effect(s.tubes, scene.law, s.span_ratio, s.max_deflection_ratio, s.points,
-                               scene.law_parameters)
+            scene,
+            size_effect(
+                s.tubes, scene.law, s.span_ratio, s.max_deflection_ratio, s.points, scene.law_parameters
+            ),
         )
     problem = build_problem(scene)
     material = make_material(scene.tube, scene.law, scene.law_parameters)

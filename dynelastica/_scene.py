@@ -45,8 +45,10 @@ _TOP_KEYS = {
     "modal",
     "distributed_load",
     "kinetics",
+    "resonance",
+    "drive",
 }
-_DYNAMIC_TABLES = ("discretisation", "dynamics", "initial", "modal", "distributed_load")
+_DYNAMIC_TABLES = ("discretisation", "dynamics", "initial", "modal", "distributed_load", "resonance", "drive")
 _DISCRETISATION_KEYS = {"elements"}
 _DYNAMICS_KEYS = {
     "duration",
@@ -62,6 +64,11 @@ _DYNAMICS_KEYS = {
 }
 _INITIAL_KEYS = {"shape", "mode", "tip_amplitude"}
 _MODAL_KEYS = {"modes"}
+_RESONANCE_KEYS = {"amplitudes", "method", "periods", "harmonic_reference", "modes", "biases", "cycles"}
+#: "auto": shooting for a conservative law (ring-down past the last converged orbit), ring-down for
+#: a dissipative one
+RESONANCE_METHODS: tuple[str, ...] = ("auto", "shooting", "ring-down", "modal")
+_DRIVE_KEYS = {"force_amplitude", "frequency_range", "sweep_rate", "duration", "direction", "points"}
 _DISTRIBUTED_KEYS = {"magnitude", "amplitude", "angular_frequency", "offset", "phase", "direction"}
 _TUBE_KEYS = {"preset", "walls", "b", "B", "Ys", "Cbar", "a"}
 _GEOMETRY_KEYS = {
@@ -109,6 +116,32 @@ class DistributedLoadSpec:
 
 
 @dataclasses.dataclass(frozen=True)
+class ResonanceSpec:
+    """``[resonance]``: frequency (and damping) at each tip amplitude (nm), docs/resonance.md §6."""
+
+    amplitudes: tuple[float, ...] = ()
+    method: str = "auto"
+    periods: float = 6.0
+    cycles: int = 2
+    harmonic_reference: bool = True
+    modes: int | None = None
+    biases: tuple[float, ...] = ()
+
+
+@dataclasses.dataclass(frozen=True)
+class DriveSpec:
+    """``[drive]``: a harmonic uniform force of ``force_amplitude`` nN/nm swept over
+    ``frequency_range`` (rad/ps) at ``sweep_rate`` (rad/ps²) or over ``duration`` ps, up then down."""
+
+    force_amplitude: float
+    frequency_range: tuple[float, float]
+    sweep_rate: float | None = None
+    duration: float | None = None
+    direction: tuple[float, float] = (0.0, 1.0)
+    points: int = 200
+
+
+@dataclasses.dataclass(frozen=True)
 class DynamicSpec:
     """The dynamic tables of a scene (docs/scenes.md, "Dynamic scenes")."""
 
@@ -128,6 +161,8 @@ class DynamicSpec:
     tip_amplitude: float = 0.0
     modes: int = 0
     distributed: DistributedLoadSpec | None = None
+    resonance: ResonanceSpec | None = None
+    drive: DriveSpec | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -400,7 +435,11 @@ def _parse_dynamic(data: dict) -> DynamicSpec:
     _unknown(dyn, _DYNAMICS_KEYS, "[dynamics]")
     _unknown(init, _INITIAL_KEYS, "[initial]")
     _unknown(modal, _MODAL_KEYS, "[modal]")
-    if "duration" not in dyn:
+    resonance = _parse_resonance(_table(data, "resonance")) if "resonance" in data else None
+    drive = _parse_drive(_table(data, "drive")) if "drive" in data else None
+    if (resonance is not None or drive is not None) and data.get("problem") != "cantilever":
+        raise SceneError("[resonance] and [drive] need problem = 'cantilever' (a cantilevered tube)")
+    if "duration" not in dyn and resonance is None and drive is None:
         raise SceneError('dynamics.duration (ps) is required with mode = "dynamic"')
     solver = dyn.get("solver", "verlet")
     if solver not in SOLVERS:
@@ -417,7 +456,7 @@ def _parse_dynamic(data: dict) -> DynamicSpec:
         distributed = _parse_distributed(_table(data, "distributed_load"))
     return DynamicSpec(
         elements=_integer(disc, "elements", "discretisation", 16, 1, 1024),
-        duration=_number(dyn, "duration", "dynamics"),
+        duration=_number(dyn, "duration", "dynamics", 0.0),
         damping=_non_negative(dyn, "damping", "dynamics"),
         dt=_number(dyn, "dt", "dynamics"),
         solver=solver,
@@ -432,6 +471,92 @@ def _parse_dynamic(data: dict) -> DynamicSpec:
         tip_amplitude=_number(init, "tip_amplitude", "initial", 0.0, positive=False),
         modes=_integer(modal, "modes", "modal", 0, 0),
         distributed=distributed,
+        resonance=resonance,
+        drive=drive,
+    )
+
+
+def _numbers(
+    table: dict, key: str, where: str, *, minimum: int = 1, positive: bool = True
+) -> tuple[float, ...]:
+    value = table.get(key, [])
+    if not (
+        isinstance(value, list)
+        and len(value) >= minimum
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+        and (not positive or all(v > 0 for v in value))
+    ):
+        kind = "numbers > 0" if positive else "finite numbers"
+        raise SceneError(f"{where}.{key} must be a list of at least {minimum} {kind}; got {value!r}")
+    return tuple(float(v) for v in value)
+
+
+def _parse_resonance(table: dict) -> ResonanceSpec:
+    _unknown(table, _RESONANCE_KEYS, "[resonance]")
+    method = table.get("method", "auto")
+    if method not in RESONANCE_METHODS:
+        raise SceneError(
+            f"resonance.method = {method!r} is unknown; choose one of {', '.join(RESONANCE_METHODS)}"
+        )
+    if method == "modal":
+        if "biases" not in table:
+            raise SceneError(
+                'resonance.biases (nN/nm, static uniform forces) is required with method = "modal"'
+            )
+        amplitudes = ()
+    else:
+        if "amplitudes" not in table:
+            raise SceneError("resonance.amplitudes (nm of transverse tip displacement) is required")
+        amplitudes = _numbers(table, "amplitudes", "resonance")
+    biases = _numbers(table, "biases", "resonance", positive=False) if "biases" in table else ()
+    if "harmonic_reference" in table and not isinstance(table["harmonic_reference"], bool):
+        raise SceneError(
+            f"resonance.harmonic_reference must be true or false; got {table['harmonic_reference']!r}"
+        )
+    periods = _number(table, "periods", "resonance", 6.0)
+    if periods < 3:
+        raise SceneError(
+            f"resonance.periods must be >= 3 (mode-1 periods per ring-down run); got {periods!r}"
+        )
+    return ResonanceSpec(
+        amplitudes=amplitudes,
+        method=method,
+        periods=periods,
+        cycles=_integer(table, "cycles", "resonance", 2, 1),
+        harmonic_reference=table.get("harmonic_reference", True),
+        modes=_integer(table, "modes", "resonance", None, 1),
+        biases=biases,
+    )
+
+
+def _parse_drive(table: dict) -> DriveSpec:
+    _unknown(table, _DRIVE_KEYS, "[drive]")
+    if "force_amplitude" not in table or "frequency_range" not in table:
+        raise SceneError("[drive] needs force_amplitude (nN/nm) and frequency_range = [start, end] (rad/ps)")
+    band = _numbers(table, "frequency_range", "drive", minimum=2)
+    if len(band) != 2 or band[0] == band[1]:
+        raise SceneError(
+            f"drive.frequency_range must be two different frequencies > 0 rad/ps; got {list(band)!r}"
+        )
+    if ("sweep_rate" in table) == ("duration" in table):
+        raise SceneError(
+            "[drive] needs exactly one of sweep_rate (rad/ps per ps) and duration (ps, per sweep)"
+        )
+    direction = table.get("direction", [0.0, 1.0])
+    if not (
+        isinstance(direction, list)
+        and len(direction) == 2
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in direction)
+        and any(v != 0 for v in direction)
+    ):
+        raise SceneError(f"drive.direction must be a non-zero list of two numbers; got {direction!r}")
+    return DriveSpec(
+        force_amplitude=_number(table, "force_amplitude", "drive"),
+        frequency_range=(min(band), max(band)),
+        sweep_rate=_number(table, "sweep_rate", "drive"),
+        duration=_number(table, "duration", "drive"),
+        direction=(float(direction[0]), float(direction[1])),
+        points=_integer(table, "points", "drive", 200, 2),
     )
 
 

@@ -1,0 +1,328 @@
+"""Backbone curves by periodic orbits: shooting on the diffrax flow map (docs/resonance.md §4).
+
+A free vibration of a conservative beam (harmonic or energetic law, no damping) that starts at rest
+at a turning point q₀ is periodic when it comes to rest again half a period τ later (the other turning
+point; the clamped tube is symmetric under y → −y). The unknowns are q₀ with its transverse tip
+displacement held at the amplitude A, and τ; the equations are that every velocity vanishes at τ:
+
+    v(τ; q₀) = M⁻¹ p(τ; q₀) = 0      (n equations, n − 1 + 1 unknowns).
+
+The flow map is a fixed-step velocity-Verlet integration by diffrax over exactly ``steps`` steps of
+τ/steps (so it is smooth in τ; the step is within the stability limit, and Verlet's frequency error
+(ω₁h)²/24 is ~1e-8 at that step); its Jacobian is forward-mode autodiff through diffrax
+(``ForwardMode``), and optimistix's Newton solves. Amplitudes are followed by continuation, with a
+secant predictor from the last two orbits.
+
+``modes = m`` replaces the n conditions by their projections on the first m transverse modes (and the
+unknowns by those modes' amplitudes, axial DOFs relaxed): a reduced shooting that still converges where
+the energetic law's relaxed energy, only C¹ at the Maxwell plateau's ends, makes the exact orbit's
+Newton iteration stall (measured on a 20-walled cantilever of 200 nm, 8 elements: exact shooting
+converges up to 19 nm, 3 % past the rippling amplitude 18.5 nm; the m = 3 reduction to 30 nm with
+the ring-down frequencies to 3e-3). Its orbit is not exact: the higher modes are left free.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optimistix as optx
+from jaxtyping import Array, Float
+
+from .._beam.modal import modal_analysis
+from .._dynamics.initial import mode_state, relax_axial, transverse_modes
+from .._dynamics.system import MechanicalSystem, MechanicalTerm, State
+from .._dynamics.verlet import VelocityVerlet
+from .._errors import DynelasticaError
+
+#: Newton tolerance on the (scaled, O(1)) unknowns. The residual floor is ~4e-10 (round-off through
+#: ~4e3 steps, Jacobian condition ~1e6); the step floor ~1e-8; the frequency, quadratically
+#: convergent, is then exact to ~1e-14 (measured: harmonic, 20-walled, 200 nm, 8 elements).
+NEWTON_TOL = 1e-7
+#: Newton iterations allowed per orbit (converged orbits took 2–4 from the continuation predictor)
+NEWTON_STEPS = 12
+#: Verlet step of the flow map as a fraction of the stability limit 2/ω_max (the frequency error
+#: (ω₁h)²/24 stays ~1e-8; ω_max, the axial waves, does not soften)
+STEP_FRACTION = 0.8
+#: samples of the tip along the half orbit, for the amplitude (largest |tip y| over the cycle)
+ORBIT_SAMPLES = 257
+
+
+@dataclasses.dataclass(frozen=True)
+class Backbone:
+    """Frequencies of free periodic vibration against amplitude.
+
+    Attributes:
+        amplitude: largest transverse tip displacement over the cycle, nm.
+        angular_frequency: 2π/period, rad/ps (NaN where the orbit was not found).
+        linear_angular_frequency: ω₁ of the beam linearised at rest, rad/ps.
+        converged: whether shooting met its tolerance at each amplitude.
+        peak_curvature: largest |κ| at any Gauss point over the orbit, 1/nm (NaN if not converged).
+        residual: max |v(τ)| / (A ω₁) of the orbit found (the full velocities, also for ``modes``).
+        iterations: Newton iterations per amplitude.
+        initial: q₀ of each orbit (nm and slopes, free DOFs).
+        method: "shooting" or "shooting (m modes)".
+        wall_time: s.
+    """
+
+    amplitude: np.ndarray
+    angular_frequency: np.ndarray
+    linear_angular_frequency: float
+    converged: np.ndarray
+    peak_curvature: np.ndarray
+    residual: np.ndarray
+    iterations: np.ndarray
+    initial: np.ndarray
+    method: str
+    wall_time: float
+
+    @property
+    def frequency_ratio(self) -> np.ndarray:
+        """ω/ω₁."""
+        return self.angular_frequency / self.linear_angular_frequency
+
+
+class _Shooting(eqx.Module):
+    """The shooting problem of one beam: unknowns x (O(1)) ↦ scaled end velocities."""
+
+    system: MechanicalSystem
+    rest: Array
+    scale: Array  # per DOF: 1 (positions, nm) or 1/L (slopes), so that x is O(1) for q − rest ∝ A
+    shapes: Array | None  # tip-normalised transverse modes (dofs, m), reduced shooting only
+    mass: Array
+    tau0: Array
+    omega1: Array
+    tip: int = eqx.field(static=True)
+    others: tuple[int, ...] = eqx.field(static=True)
+    steps: int = eqx.field(static=True)
+
+    def configuration(self, x, amplitude):
+        if self.shapes is None:
+            others = np.asarray(self.others)
+            q = self.rest.at[self.tip].add(amplitude)
+            return q.at[others].add(amplitude * self.scale[others] * x[:-1])
+        coefficients = jnp.concatenate([jnp.ones(1), x[:-1]])
+        return relax_axial(self.system.beam, self.rest + amplitude * self.shapes @ coefficients)
+
+    def period_half(self, x):
+        return self.tau0 * (1.0 + x[-1])
+
+    def flow(self, q0, tau, saves: int = 0):
+        zero = jnp.zeros(())
+        y0 = State(q=q0, p=jnp.zeros_like(q0), work=zero, dissipated=zero)
+        subs = [diffrax.SubSaveAt(t1=True)]
+        if saves:
+            beam = self.system.beam
+
+            def sample(t, y, args):
+                tip = beam.tip(y.q)[1] - beam.tip(beam.rest())[1]
+                return tip, jnp.max(jnp.abs(beam.strains(y.q)[1]))
+
+            subs.append(diffrax.SubSaveAt(ts=tau * jnp.linspace(0.0, 1.0, saves), fn=sample))
+        sol = diffrax.diffeqsolve(
+            MechanicalTerm(self.system),
+            VelocityVerlet(),
+            0.0,
+            tau,
+            tau / self.steps,
+            y0,
+            saveat=diffrax.SaveAt(subs=subs),
+            max_steps=self.steps + 8,
+            adjoint=diffrax.ForwardMode(),
+            throw=False,
+        )
+        final = jax.tree_util.tree_map(lambda a: a[-1], sol.ys[0])
+        return final, (sol.ys[1] if saves else None)
+
+    def residual(self, x, amplitude):
+        final, _ = self.flow(self.configuration(x, amplitude), self.period_half(x))
+        v = self.system.velocity(final.p)
+        if self.shapes is None:
+            return v / (amplitude * self.omega1 * self.scale)
+        return (self.shapes.T @ (self.mass @ v)) / (amplitude * self.omega1)
+
+    def full_residual(self, x, amplitude):
+        final, (tip, curvature) = self.flow(
+            self.configuration(x, amplitude), self.period_half(x), ORBIT_SAMPLES
+        )
+        v = self.system.velocity(final.p)
+        return (
+            jnp.max(jnp.abs(v * self.scale)) / (amplitude * self.omega1),
+            jnp.max(jnp.abs(tip)),
+            jnp.max(curvature),
+        )
+
+    def guess(self, amplitude):
+        """x of the linear mode shape at ``amplitude`` (axially relaxed)."""
+        if self.shapes is not None:
+            return jnp.zeros(self.shapes.shape[1])
+        q = mode_state(self.system.beam, 1, float(amplitude))
+        others = np.asarray(self.others)
+        x = (q[others] - self.rest[others]) / (amplitude * self.scale[others])
+        return jnp.concatenate([x, jnp.zeros(1)])
+
+
+@eqx.filter_jit
+def _solve(problem: _Shooting, x0, amplitude):
+    solver = optx.Newton(rtol=NEWTON_TOL, atol=NEWTON_TOL)
+    sol = optx.root_find(problem.residual, solver, x0, amplitude, max_steps=NEWTON_STEPS, throw=False)
+    residual, peak, curvature = problem.full_residual(sol.value, amplitude)
+    ok = (sol.result == optx.RESULTS.successful) & jnp.all(jnp.isfinite(sol.value))
+    return sol.value, ok, sol.stats["num_steps"], residual, peak, curvature
+
+
+def shooting_problem(
+    system: MechanicalSystem, modes: int | None = None, steps: int | None = None
+) -> _Shooting:
+    """The shooting problem of ``system`` (see the module docstring). ``steps``: Verlet steps per half
+    period (default: the stability step 1/ω_max, i.e. half the stability limit)."""
+    beam = system.beam
+    if system.kinetics is not None:
+        raise DynelasticaError(
+            f"shooting needs a conservative law (harmonic or energetic); law "
+            f"{type(system.kinetics.law).__name__} dissipates: use the ring-down method"
+        )
+    if float(system.damping) != 0.0:
+        raise DynelasticaError("shooting needs dynamics.damping = 0 (periodic orbits of the undamped beam)")
+    omega, shapes = transverse_modes(beam)
+    omega1 = float(omega[0])
+    omega_max = float(jnp.nanmax(modal_analysis(beam).angular_frequency))
+    tau0 = np.pi / omega1
+    steps = int(np.ceil(tau0 * omega_max / (2 * STEP_FRACTION))) if steps is None else int(steps)
+    tip = int(np.flatnonzero(beam.free == 4 * beam.mesh.elements + 1)[0])
+    others = tuple(i for i in range(beam.dofs) if i != tip)
+    slope = np.isin(beam.free % 4, (2, 3))
+    scale = jnp.where(jnp.asarray(slope), 1.0 / beam.mesh.length, 1.0)
+    reduced = None
+    if modes is not None:
+        if not 1 <= modes <= shapes.shape[1]:
+            raise DynelasticaError(f"resonance.modes must be in 1…{shapes.shape[1]}; got {modes!r}")
+        normalised = shapes[:, :modes] / shapes[tip, :modes]  # tip displacement 1 each
+        # mode 1, then modes 2…m less mode 1 (tip displacement 0): the tip stays at the amplitude
+        reduced = jnp.concatenate([normalised[:, :1], normalised[:, 1:] - normalised[:, :1]], axis=1)
+    return _Shooting(
+        system,
+        beam.rest(),
+        scale,
+        reduced,
+        beam.mass_matrix(),
+        jnp.asarray(tau0),
+        jnp.asarray(omega1),
+        tip,
+        others,
+        steps,
+    )
+
+
+def backbone(
+    system: MechanicalSystem,
+    amplitudes,
+    *,
+    modes: int | None = None,
+    steps: int | None = None,
+    problem: _Shooting | None = None,
+    progress: bool = True,
+    stop_on_failure: bool = False,
+) -> Backbone:
+    """Periodic orbits of the conservative ``system`` at each tip amplitude (nm), by shooting with
+    continuation in increasing amplitude. Orbits that do not converge are reported (``converged``
+    False, frequency NaN) and the continuation restarts from the linear mode at the next amplitude;
+    with ``stop_on_failure`` the larger amplitudes are not tried (they stay unconverged)."""
+    amplitudes = np.asarray(amplitudes, dtype=float)
+    if (
+        amplitudes.ndim != 1
+        or amplitudes.size == 0
+        or not np.all(amplitudes > 0)
+        or not np.all(np.isfinite(amplitudes))
+    ):
+        raise DynelasticaError(
+            f"resonance.amplitudes must be a non-empty list of tip amplitudes > 0 nm; got {amplitudes!r}"
+        )
+    order = np.argsort(amplitudes)
+    problem = shooting_problem(system, modes, steps) if problem is None else problem
+    start = time.perf_counter()
+    n = amplitudes.size
+    omega = np.full(n, np.nan)
+    peak = np.full(n, np.nan)
+    ok = np.zeros(n, dtype=bool)
+    residual = np.full(n, np.nan)
+    curvature = np.full(n, np.nan)
+    iterations = np.zeros(n, dtype=int)
+    initial = np.full((n, system.beam.dofs), np.nan)
+    history: list[tuple[float, np.ndarray]] = []
+    iterator = order
+    if progress and n > 1:
+        from tqdm.auto import tqdm
+
+        iterator = tqdm(order, desc="backbone", leave=False)
+    failed = False
+    for k in iterator:
+        a = amplitudes[k]
+        if failed and stop_on_failure:
+            peak[k] = a
+            continue
+        if len(history) >= 2:  # secant predictor in the amplitude
+            (a0, x0), (a1, x1) = history[-2], history[-1]
+            x_guess = x1 + (x1 - x0) * (a - a1) / (a1 - a0)
+        elif history:
+            x_guess = history[-1][1]
+        else:
+            x_guess = np.asarray(problem.guess(a))
+        x, converged, its, res, tip_peak, kappa = _solve(problem, jnp.asarray(x_guess), jnp.asarray(a))
+        converged = bool(converged)
+        if not converged and history:  # retry from the linear mode
+            x, converged, its2, res, tip_peak, kappa = _solve(problem, problem.guess(a), jnp.asarray(a))
+            its, converged = int(its) + int(its2), bool(converged)
+        iterations[k], residual[k] = int(its), float(res)
+        if converged:
+            x = np.asarray(x)
+            ok[k] = True
+            omega[k] = np.pi / float(problem.period_half(x))
+            peak[k] = float(tip_peak)
+            curvature[k] = float(kappa)
+            initial[k] = np.asarray(problem.configuration(jnp.asarray(x), a))
+            history.append((a, x))
+        else:
+            peak[k] = a
+            history = []
+            failed = True
+    method = "shooting" if modes is None else f"shooting ({modes} modes)"
+    return Backbone(
+        peak,
+        omega,
+        float(problem.omega1),
+        ok,
+        curvature,
+        residual,
+        iterations,
+        initial,
+        method,
+        time.perf_counter() - start,
+    )
+
+
+def batched_orbits(
+    system: MechanicalSystem, amplitudes, *, modes: int | None = None, problem: _Shooting | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(ω, converged) at each amplitude, all solved at once as one vmapped Newton iteration from
+    the linear mode shapes (no continuation: for amplitudes where the linear guess is good)."""
+    problem = shooting_problem(system, modes) if problem is None else problem
+    amplitudes = jnp.asarray(amplitudes, dtype=float)
+    guesses = jnp.stack([problem.guess(float(a)) for a in amplitudes])
+    x, ok, *_ = eqx.filter_vmap(_solve, in_axes=(None, 0, 0))(problem, guesses, amplitudes)
+    omega = np.pi / np.asarray(jax.vmap(problem.period_half)(x))
+    ok = np.asarray(ok)
+    return np.where(ok, omega, np.nan), ok
+
+
+def orbit_tip(
+    problem: _Shooting, initial: Float[Array, " dofs"], half_period: float, samples: int = ORBIT_SAMPLES
+):
+    """Transverse tip displacement (nm) along the half orbit from ``initial`` (for plots)."""
+    _, (tip, _) = problem.flow(jnp.asarray(initial), jnp.asarray(half_period), samples)
+    return np.asarray(tip)

@@ -1,0 +1,152 @@
+"""Frequency and damping against amplitude from simulated free vibrations (docs/resonance.md §2, §5).
+
+Every amplitude starts from the first transverse mode scaled to that tip displacement (axially
+relaxed, at rest), runs ``periods`` periods of mode 1 with velocity Verlet, and the transverse tip
+signal is analysed cycle by cycle (:func:`~dynelastica._resonance.signal.ring_down`). The runs of all
+amplitudes are one vmapped integration (one compilation per beam structure).
+
+What is reported per amplitude:
+- a conservative law (harmonic, energetic): the mean over all complete cycles (the amplitude does
+  not decay; the cycle-to-cycle spread, from the higher modes a linear mode shape excites at finite
+  amplitude, is returned as ``spread``);
+- a dissipative law: the first ``cycles`` complete cycles (amplitude, frequency and the damping
+  ratio of the logarithmic decrement), i.e. the response at (just below) the starting amplitude.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._dynamics.initial import mode_state, transverse_modes
+from .._dynamics.simulate import MAX_STEPS, _integrate, initial_state, stable_step
+from .._dynamics.system import MechanicalSystem
+from .._dynamics.verlet import VelocityVerlet
+from .._errors import DynelasticaError
+from .signal import RingDown, ring_down
+
+#: samples per mode-1 period of the tip signal: ring_down's ω error is ~1e-12 from ~48 samples
+#: per period (docs/benchmarks.md, "Ring-down extraction accuracy")
+SAMPLES_PER_PERIOD = 64
+
+
+@dataclasses.dataclass(frozen=True)
+class ResonanceCurve:
+    """Frequency (and damping) against amplitude.
+
+    Attributes:
+        amplitude: largest transverse tip displacement over the analysed cycles, nm.
+        angular_frequency: rad/ps (the damped frequency for a dissipative law).
+        damping_ratio: ζ from the logarithmic decrement (NaN where undefined or conservative law).
+        spread: max − min of the per-cycle frequencies over their mean.
+        linear_angular_frequency: ω₁ at rest, rad/ps.
+        method: "ring-down".
+        records: the per-cycle :class:`RingDown` of each run.
+        wall_time: s.
+    """
+
+    amplitude: np.ndarray
+    angular_frequency: np.ndarray
+    damping_ratio: np.ndarray
+    spread: np.ndarray
+    linear_angular_frequency: float
+    method: str
+    records: tuple[RingDown, ...]
+    wall_time: float
+
+    @property
+    def frequency_ratio(self) -> np.ndarray:
+        return self.angular_frequency / self.linear_angular_frequency
+
+
+class _TipOutput(eqx.Module):
+    def __call__(self, system, t, y):
+        return {}
+
+
+def _run_batch(system, states, duration, dt, saves, batched_system: bool):
+    """Tip signals (batch, saves) of a vmapped Verlet run over initial ``states`` (and systems)."""
+    ts = jnp.linspace(0.0, duration, saves)
+    meter, controller = diffrax.NoProgressMeter(), diffrax.ConstantStepSize()
+
+    def one(system, y0):
+        saved, final, final_t, steps, result, _ = _integrate(
+            system,
+            y0,
+            jnp.asarray(duration),
+            jnp.asarray(dt),
+            ts,
+            VelocityVerlet(),
+            controller,
+            MAX_STEPS,
+            meter,
+            _TipOutput(),
+        )
+        return saved["tip_displacement"][:, 1]
+
+    run = eqx.filter_jit(eqx.filter_vmap(one, in_axes=(0 if batched_system else None, 0)))
+    return np.asarray(ts), np.asarray(run(system, states))
+
+
+def ring_down_curve(
+    system: MechanicalSystem,
+    amplitudes,
+    *,
+    periods: float = 8.0,
+    cycles: int = 2,
+    dt: float | None = None,
+    mode: int = 1,
+) -> ResonanceCurve:
+    """Free vibrations from mode ``mode`` at each tip amplitude (nm); see the module docstring."""
+    amplitudes = np.asarray(amplitudes, dtype=float)
+    if (
+        amplitudes.ndim != 1
+        or amplitudes.size == 0
+        or not np.all(np.isfinite(amplitudes))
+        or np.any(amplitudes <= 0)
+    ):
+        raise DynelasticaError(
+            f"resonance.amplitudes must be a non-empty list of tip amplitudes > 0 nm; got {amplitudes!r}"
+        )
+    if not (np.isfinite(periods) and periods >= 3):
+        raise DynelasticaError(f"resonance.periods must be >= 3 (mode-1 periods per run); got {periods!r}")
+    start = time.perf_counter()
+    beam = system.beam
+    omega1 = float(transverse_modes(beam)[0][0])
+    duration = periods * 2 * np.pi / omega1
+    dt = stable_step(system) if dt is None else float(dt)
+    saves = int(np.ceil(periods * SAMPLES_PER_PERIOD)) + 1
+    states = [initial_state(system, mode_state(beam, mode, float(a))) for a in amplitudes]
+    batch = jax.tree_util.tree_map(lambda *leaves: jnp.stack(leaves), *states)
+    t, tips = _run_batch(system, batch, duration, dt, saves, False)
+    return _curve(t, tips, omega1, system.kinetics is not None, cycles, time.perf_counter() - start)
+
+
+def _curve(t, tips, omega1, dissipative, cycles, wall) -> ResonanceCurve:
+    n = tips.shape[0]
+    amplitude, omega, zeta, spread = (np.full(n, np.nan) for _ in range(4))
+    records = []
+    for k in range(n):
+        if not np.all(np.isfinite(tips[k])):
+            records.append(None)
+            continue
+        record = ring_down(t, tips[k])
+        records.append(record)
+        take = slice(0, cycles) if dissipative else slice(None)
+        amplitude[k] = np.mean(record.amplitude[take])
+        omega[k] = np.mean(record.angular_frequency[take])
+        w = record.angular_frequency
+        spread[k] = (np.max(w) - np.min(w)) / np.mean(w)
+        if dissipative:
+            zeta[k] = (
+                np.nanmean(record.damping_ratio[take])
+                if np.any(np.isfinite(record.damping_ratio[take]))
+                else np.nan
+            )
+    return ResonanceCurve(amplitude, omega, zeta, spread, omega1, "ring-down", tuple(records), wall)
