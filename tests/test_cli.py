@@ -86,9 +86,17 @@ def test_plot_command(tmp_path, capsys):
 @pytest.mark.slow
 def test_default_scene(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    assert main(["run", "--no-plot"]) == 0
-    assert "wrote out/default.h5" in capsys.readouterr().out
-    assert (tmp_path / "out" / "default.h5").exists()
+    assert main(["run"]) == 0
+    printed = capsys.readouterr().out
+    assert "wrote out/default.h5" in printed and "default_backbone.png" in printed
+    with h5py.File(tmp_path / "out" / "default.h5") as f:  # the main job: energetic vs harmonic backbone
+        a, w = f["resonance/amplitude"][()], f["resonance/angular_frequency"][()]
+        harmonic = f["resonance/harmonic/angular_frequency"][()]
+        a0 = f["resonance"].attrs["rippling_amplitude"]
+    below, above = a < a0, a > 1.5 * a0
+    assert below.any() and above.any()
+    np.testing.assert_allclose(w[below], harmonic[below], rtol=1e-12)  # the same orbits
+    assert np.all(w[above] < 0.95 * harmonic[above])  # softened by rippling (measured 0.90 … 0.82)
 
 
 DYNAMIC = """

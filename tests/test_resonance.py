@@ -1,0 +1,135 @@
+"""Resonance: backbones by shooting, ring-down curves, the [resonance] scene table and its results.
+
+One beam structure per law (20-walled cantilever, 200 nm, 8 elements) is compiled once per module.
+"""
+
+import dataclasses
+import functools
+
+import h5py
+import numpy as np
+import pytest
+
+import dynelastica as d
+from dynelastica._dynamics.scene import build
+from dynelastica._resonance.backbone import backbone, shooting_problem
+from dynelastica._resonance.ringdown import ring_down_curve
+from dynelastica._resonance.scene import euler_bernoulli_frequency, rippling_amplitude
+
+SCENE = """
+mode = "dynamic"
+problem = "cantilever"
+law = "{law}"
+[tube]
+preset = "20-walled"
+[geometry]
+length = 200.0
+[discretisation]
+elements = 8
+[dynamics]
+progress = false
+[resonance]
+amplitudes = {amplitudes}
+method = "{method}"
+harmonic_reference = false
+"""
+
+
+def scene(law="harmonic", amplitudes=(1.0, 10.0), method="shooting"):
+    return d.parse_scene(SCENE.format(law=law, amplitudes=list(amplitudes), method=method))
+
+
+@functools.cache
+def problem(law):
+    system, _, _ = build(scene(law))
+    return system, shooting_problem(system)
+
+
+def test_small_amplitude_backbone_is_euler_bernoulli():
+    system, shoot = problem("harmonic")
+    bb = backbone(system, [0.5, 1.0], problem=shoot, progress=False)
+    assert bb.converged.all()
+    exact = euler_bernoulli_frequency(scene())
+    # measured: 2.1e-6 (the 8-element mesh) + 4e-7 (geometric hardening ∝ A², 1.7e-6 at 2 nm)
+    assert np.max(np.abs(bb.angular_frequency / exact - 1)) < 1e-5
+    # the orbit's amplitude is the largest tip displacement over the cycle: the requested one
+    np.testing.assert_allclose(bb.amplitude, [0.5, 1.0], rtol=1e-6)
+    assert np.all(bb.residual < 1e-8)  # measured ≤ 1.5e-10
+
+
+def test_harmonic_backbone_hardens_with_amplitude_squared():
+    """Geometric (large-rotation) hardening of the elastica: ω/ω₁ − 1 ∝ A² at small A."""
+    system, shoot = problem("harmonic")
+    bb = backbone(system, [5.0, 10.0, 20.0], problem=shoot, progress=False)
+    shift = bb.frequency_ratio - 1
+    assert np.all(shift > 0)
+    order = np.polyfit(np.log(bb.amplitude), np.log(shift), 1)[0]
+    assert abs(order - 2) < 0.05  # measured 2.00 (4.20e-5 at 10 nm, 1.684e-4 at 20 nm)
+
+
+def test_energetic_backbone_departs_where_the_root_reaches_M0():
+    system, shoot = problem("energetic")
+    harmonic_system, harmonic_shoot = problem("harmonic")
+    a0 = rippling_amplitude(system, scene("energetic"))
+    # first Gauss point (s = 0.11 h) of the linear first mode: 18.74 nm; the continuum root, 18.50
+    assert 18.0 < a0 < 19.5
+    amplitudes = [0.96 * a0, 1.014 * a0]
+    energetic = backbone(system, amplitudes, problem=shoot, progress=False)
+    harmonic = backbone(harmonic_system, amplitudes, problem=harmonic_shoot, progress=False)
+    assert energetic.converged.all() and harmonic.converged.all()
+    # below: the relaxed energy is the harmonic one on the whole orbit — the same orbit
+    assert abs(energetic.angular_frequency[0] / harmonic.angular_frequency[0] - 1) < 1e-9
+    assert energetic.peak_curvature[0] < float(system.beam.bending.maxwell_curvatures[0])
+    # just past it: softer than the harmonic backbone (measured 1.8e-4 lower at 1.014 A_0)
+    assert energetic.angular_frequency[1] < harmonic.angular_frequency[1] * (1 - 1e-4)
+
+
+def test_ring_down_equals_modal_and_shooting_on_the_harmonic_beam():
+    system, shoot = problem("harmonic")
+    curve = ring_down_curve(system, [0.2, 20.0], periods=4)
+    omega1 = curve.linear_angular_frequency
+    # at 0.2 nm the nonlinearity is 2e-8: ring-down = modal (measured 3e-8)
+    assert abs(curve.angular_frequency[0] / omega1 - 1) < 1e-6
+    # at 20 nm the ring-down from the linear mode shape (which excites the higher modes a little)
+    # against the exact periodic orbit: the issue asks ≤ 1e-3; measured 1.2e-5 over 4 periods
+    bb = backbone(system, [20.0], problem=shoot, progress=False)
+    assert abs(curve.angular_frequency[1] / bb.angular_frequency[0] - 1) < 1e-4
+    assert np.all(np.isnan(curve.damping_ratio))  # conservative: no damping ratio
+
+
+def test_resonance_scene_writes_the_results_contract(tmp_path):
+    result = d.solve_scene(scene("harmonic", (10.0, 1.0)))
+    assert result.status == "complete" and result.method == "shooting"
+    assert result.amplitude[1] == pytest.approx(1.0, rel=1e-6)  # input order is kept
+    path = d.save(result, tmp_path / "r.h5")
+    with h5py.File(path) as f:
+        g = f["resonance"]
+        assert g.attrs["method"] == "shooting"
+        assert g["amplitude"].attrs["units"] == "nm"
+        assert g["angular_frequency"].attrs["units"] == "rad/ps"
+        np.testing.assert_allclose(g["angular_frequency"][()], result.angular_frequency)
+        assert "damping_ratio" not in g  # conservative law
+        assert "sweep" not in f and "time" not in f  # nothing asked for beyond the frequencies
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (("amplitudes = [1.0, 10.0]", "amplitudes = [1.0, -10.0]"), "resonance.amplitudes"),
+        (('method = "shooting"', 'method = "fft"'), "resonance.method"),
+        (("[resonance]", "[resonance]\nperiods = 1"), "resonance.periods"),
+        (('problem = "cantilever"', 'problem = "three-point"'), "cantilever"),
+        (("[resonance]", "[resonance]\nwobble = 1"), "wobble"),
+    ],
+)
+def test_resonance_table_errors_name_the_field(change, message):
+    text = SCENE.format(law="harmonic", amplitudes=[1.0, 10.0], method="shooting").replace(*change)
+    with pytest.raises(d.SceneError, match=message):
+        d.parse_scene(text)
+
+
+def test_shooting_refuses_a_dissipative_law():
+    frictional = dataclasses.replace(scene("harmonic"), law="frictional")
+    system, _, _ = build(frictional)
+    with pytest.raises(d.DynelasticaError, match="conservative"):
+        shooting_problem(system)
