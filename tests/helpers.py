@@ -56,3 +56,52 @@ class ReferenceLaw:
             "energetic": (self.M_0, self.M_0),
             "frictional": (self.M_m, self.M_M),
         }[law]
+
+
+def relaxed_energy(law: ReferenceLaw, curvature: float) -> float:
+    """w**(κ) of MODEL.md (S12), plain Python."""
+    k1, k2 = law.M_0 / law.B, law.kappa_H(law.M_0)
+    k = abs(curvature)
+    if k <= k1:
+        return 0.5 * law.B * k * k
+    if k <= k2:
+        return 0.5 * law.B * k1 * k1 + law.M_0 * (k - k1)
+    return law.C * k**law.a
+
+
+def single_mode_frequency_ratio(tube: str, length: float, amplitude: float) -> float:
+    """ω(A)/ω₁ of a one-mode Rayleigh–Ritz cantilever with the relaxed energy: the Euler–Bernoulli
+    first mode φ (tip 1) at amplitude q, small rotations (κ = q φ''), V(q) = ∫ w**(q φ'') dx,
+    T(q̇) = ½ m q̇² with m = ρA ∫ φ²; the period from energy conservation,
+    T/4 = ∫₀^A dq / √(2 (V(A) − V(q)) / m). Independent of dynelastica (NumPy + SciPy quadrature).
+    A single fixed shape cannot localise the curvature at the root, so past rippling it is stiffer
+    than the beam (an upper-bound-like estimate)."""
+    from scipy.integrate import quad
+
+    law = ReferenceLaw(tube)
+    bl = 1.8751040687
+    beta = bl / length
+    s = (np.cosh(bl) + np.cos(bl)) / (np.sinh(bl) + np.sin(bl))
+
+    def d2(x):
+        return beta**2 * (np.cosh(beta * x) + np.cos(beta * x) - s * (np.sinh(beta * x) + np.sin(beta * x)))
+
+    tip = np.cosh(bl) - np.cos(bl) - s * (np.sinh(bl) - np.sin(bl))
+    xs = np.linspace(0.0, length, 4001)
+    shape = d2(xs) / tip
+
+    def potential(q):
+        return np.trapezoid([relaxed_energy(law, q * c) for c in shape], xs)
+
+    k = law.B * np.trapezoid(shape**2, xs)  # ω₁² = k/m; m cancels in ω/ω₁ (taken as 1)
+    top = potential(amplitude)
+
+    def integrand(theta):  # q = A sin θ removes the end-point singularity
+        return (
+            amplitude
+            * np.cos(theta)
+            / np.sqrt(max(2.0 * (top - potential(amplitude * np.sin(theta))), 1e-300))
+        )
+
+    quarter = quad(integrand, 0.0, np.pi / 2, limit=100, epsrel=1e-8)[0]
+    return (2 * np.pi / (4 * quarter)) / np.sqrt(k)

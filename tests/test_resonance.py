@@ -16,6 +16,8 @@ from dynelastica._resonance.backbone import backbone, shooting_problem
 from dynelastica._resonance.ringdown import ring_down_curve
 from dynelastica._resonance.scene import euler_bernoulli_frequency, rippling_amplitude
 
+from helpers import single_mode_frequency_ratio
+
 SCENE = """
 mode = "dynamic"
 problem = "cantilever"
@@ -133,3 +135,23 @@ def test_shooting_refuses_a_dissipative_law():
     system, _, _ = build(frictional)
     with pytest.raises(d.DynelasticaError, match="conservative"):
         shooting_problem(system)
+
+
+def test_held_out_tube_softening_against_an_independent_single_mode_model():
+    """30-walled tube (not used in development), energetic law, below and past rippling (A₀ ≈ 10 nm),
+    against a one-mode Rayleigh–Ritz model with the relaxed energy (tests/helpers.py, NumPy/SciPy)."""
+    held_out = d.parse_scene(
+        SCENE.format(law="energetic", amplitudes=[6.0, 16.0], method="ring-down").replace(
+            'preset = "20-walled"', 'preset = "30-walled"'
+        )
+    )
+    system, _, _ = build(held_out)
+    curve = ring_down_curve(system, [6.0, 16.0], periods=4)
+    reference = [single_mode_frequency_ratio("30-walled", 200.0, a) for a in curve.amplitude]
+    ratio = curve.frequency_ratio / np.asarray(reference)
+    # below rippling both are harmonic: the beam's geometric hardening only (measured 7e-6)
+    assert abs(ratio[0] - 1) < 1e-4
+    # past it both soften; the one fixed shape cannot localise the curvature at the root, so it is
+    # the stiffer: measured 2–6 % above the beam at 12–20 nm on the 30- and 40-walled tubes
+    assert curve.frequency_ratio[1] < 0.95
+    assert 0.0 < 1 / ratio[1] - 1 < 0.08

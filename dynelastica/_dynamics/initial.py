@@ -67,22 +67,24 @@ def mode_state(beam: Beam, mode: int, tip_amplitude: float) -> Float[Array, " do
     return relax_axial(beam, q)
 
 
+@eqx.filter_jit
+def _equilibrium_step(system: MechanicalSystem, q, t, fraction, scale):
+    def residual(q, args):
+        return (system.internal_force(q) + fraction * system.external_force(t, q)) / scale
+
+    # atol: the residual's round-off floor is ~4e-10 (EA ε with EA ~1e5 nN; measured on a 20-walled
+    # tube at rest), so 1e-12 was unreachable and Newton reported failure at converged states
+    return optx.root_find(residual, optx.Newton(rtol=1e-10, atol=1e-8), q, max_steps=100, throw=False)
+
+
 def static_equilibrium(system: MechanicalSystem, t: float = 0.0, q0=None, substeps: int = 10):
     """Equilibrium F_int(q) + F_ext(t, q) = 0 by Newton (optimistix), with the loads ramped in
     ``substeps`` equal increments from ``q0`` (default: rest) for robustness at large loads."""
     beam = system.beam
     q = beam.rest() if q0 is None else jnp.asarray(q0)
     scale = jnp.maximum(1.0, jnp.max(jnp.abs(system.external_force(t, q))))
-
-    def solve(q, fraction):
-        def residual(q, args):
-            return (system.internal_force(q) + fraction * system.external_force(t, q)) / scale
-
-        return optx.root_find(residual, optx.Newton(rtol=1e-12, atol=1e-12), q, max_steps=100, throw=False)
-
-    solve = eqx.filter_jit(solve)
     for k in range(1, substeps + 1):
-        sol = solve(q, k / substeps)
+        sol = _equilibrium_step(system, q, jnp.asarray(t, dtype=float), jnp.asarray(k / substeps), scale)
         if sol.result != optx.RESULTS.successful:
             raise SolverError(
                 f"static initial state: Newton did not converge at load fraction {k}/{substeps}"

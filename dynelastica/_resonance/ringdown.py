@@ -70,28 +70,30 @@ class _TipOutput(eqx.Module):
         return {}
 
 
-def _run_batch(system, states, duration, dt, saves, batched_system: bool):
-    """Tip signals (batch, saves) of a vmapped Verlet run over initial ``states`` (and systems)."""
-    ts = jnp.linspace(0.0, duration, saves)
-    meter, controller = diffrax.NoProgressMeter(), diffrax.ConstantStepSize()
+def _one_run(system, y0, duration, dt, saves: int):
+    ts = duration * jnp.linspace(0.0, 1.0, saves)
+    saved, *_ = _integrate(
+        system,
+        y0,
+        duration,
+        dt,
+        ts,
+        VelocityVerlet(),
+        diffrax.ConstantStepSize(),
+        MAX_STEPS,
+        diffrax.NoProgressMeter(),
+        _TipOutput(),
+    )
+    return ts, saved["tip_displacement"][:, 1]
 
-    def one(system, y0):
-        saved, final, final_t, steps, result, _ = _integrate(
-            system,
-            y0,
-            jnp.asarray(duration),
-            jnp.asarray(dt),
-            ts,
-            VelocityVerlet(),
-            controller,
-            MAX_STEPS,
-            meter,
-            _TipOutput(),
-        )
-        return saved["tip_displacement"][:, 1]
 
-    run = eqx.filter_jit(eqx.filter_vmap(one, in_axes=(0 if batched_system else None, 0)))
-    return np.asarray(ts), np.asarray(run(system, states))
+@eqx.filter_jit
+def _batched_runs(system, states, durations, dts, saves: int, batched_system: bool):
+    """(times, tip signals), each (batch, saves), of vmapped Verlet runs over initial ``states`` with
+    their own durations and steps (and systems, when ``batched_system``). One compilation per beam
+    structure and batch size: amplitudes, durations and tube parameters are data."""
+    run = eqx.filter_vmap(_one_run, in_axes=(0 if batched_system else None, 0, 0, 0, None))
+    return run(system, states, durations, dts, saves)
 
 
 def ring_down_curve(
@@ -124,11 +126,73 @@ def ring_down_curve(
     saves = int(np.ceil(periods * SAMPLES_PER_PERIOD)) + 1
     states = [initial_state(system, mode_state(beam, mode, float(a))) for a in amplitudes]
     batch = jax.tree_util.tree_map(lambda *leaves: jnp.stack(leaves), *states)
-    t, tips = _run_batch(system, batch, duration, dt, saves, False)
-    return _curve(t, tips, omega1, system.kinetics is not None, cycles, time.perf_counter() - start)
+    n = amplitudes.size
+    t, tips = _batched_runs(system, batch, jnp.full(n, duration), jnp.full(n, dt), saves, False)
+    return _curve(
+        np.asarray(t)[0],
+        np.asarray(tips),
+        omega1,
+        system.kinetics is not None,
+        cycles,
+        time.perf_counter() - start,
+    )
+
+
+def ring_down_tubes(systems, amplitudes, *, periods: float = 8.0, cycles: int = 2) -> list[ResonanceCurve]:
+    """:func:`ring_down_curve` for several beams of one structure (e.g. tubes with the same mesh and
+    law), all systems × amplitudes in one vmapped run, each beam with its own stable step and run
+    length (``periods`` of its own mode 1). Returns one curve per system."""
+    amplitudes = np.asarray(amplitudes, dtype=float)
+    start = time.perf_counter()
+    omegas = [float(transverse_modes(s.beam)[0][0]) for s in systems]
+    dts = [stable_step(s) for s in systems]
+    saves = int(np.ceil(periods * SAMPLES_PER_PERIOD)) + 1
+    stacked, states, durations, steps = [], [], [], []
+    for system, omega1, dt in zip(systems, omegas, dts, strict=True):
+        for a in amplitudes:
+            stacked.append(system)
+            states.append(initial_state(system, mode_state(system.beam, 1, float(a))))
+            durations.append(periods * 2 * np.pi / omega1)
+            steps.append(dt)
+
+    def stack(*leaves):
+        return jnp.stack(leaves)
+
+    params, static = eqx.partition(stacked, eqx.is_array)
+    batch_system = eqx.combine(jax.tree_util.tree_map(stack, *params), static[0])
+    batch_states = jax.tree_util.tree_map(stack, *states)
+    t, tips = _batched_runs(
+        batch_system, batch_states, jnp.asarray(durations), jnp.asarray(steps), saves, True
+    )
+    t, tips = np.asarray(t), np.asarray(tips)
+    wall = time.perf_counter() - start
+    curves, n = [], amplitudes.size
+    for k, (system, omega1) in enumerate(zip(systems, omegas, strict=True)):
+        rows = slice(k * n, (k + 1) * n)
+        curves.append(_curves_of(t[rows], tips[rows], omega1, system.kinetics is not None, cycles, wall))
+    return curves
+
+
+def _curves_of(times, tips, omega1, dissipative, cycles, wall) -> ResonanceCurve:
+    """:func:`_curve` for runs with their own time grids (one row each)."""
+    parts = [
+        _curve(times[k], tips[k : k + 1], omega1, dissipative, cycles, wall) for k in range(tips.shape[0])
+    ]
+    return ResonanceCurve(
+        *(
+            np.concatenate([getattr(p, f) for p in parts])
+            for f in ("amplitude", "angular_frequency", "damping_ratio", "spread")
+        ),
+        omega1,
+        "ring-down",
+        tuple(r for p in parts for r in p.records),
+        wall,
+    )
 
 
 def _curve(t, tips, omega1, dissipative, cycles, wall) -> ResonanceCurve:
+    """Per-run cycle analysis; a run that diverged or holds fewer than two periods (a strongly softened
+    tube in a short record) gives NaN at its amplitude, not an error for the whole curve."""
     n = tips.shape[0]
     amplitude, omega, zeta, spread = (np.full(n, np.nan) for _ in range(4))
     records = []
@@ -136,7 +200,11 @@ def _curve(t, tips, omega1, dissipative, cycles, wall) -> ResonanceCurve:
         if not np.all(np.isfinite(tips[k])):
             records.append(None)
             continue
-        record = ring_down(t, tips[k])
+        try:
+            record = ring_down(t, tips[k])
+        except DynelasticaError:
+            records.append(None)
+            continue
         records.append(record)
         take = slice(0, cycles) if dissipative else slice(None)
         amplitude[k] = np.mean(record.amplitude[take])

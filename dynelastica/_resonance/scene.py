@@ -17,7 +17,7 @@ from .._dynamics.loads import DistributedForce
 from .._dynamics.scene import build
 from .._dynamics.system import MechanicalSystem
 from .._dynamics.time_functions import Constant
-from .._errors import SceneError
+from .._errors import SceneError, SolverError
 from .._scene import Scene
 from .backbone import Backbone, backbone
 from .ringdown import ResonanceCurve, ring_down_curve
@@ -173,7 +173,17 @@ def _bias_frequencies(system: MechanicalSystem, scene: Scene, biases):
         loaded = MechanicalSystem(
             system.beam, system.loads + (DistributedForce((0.0, 1.0), Constant(value)),), system.damping, None
         )
-        q = static_equilibrium(loaded, 0.0, q)
+        try:
+            try:
+                q_new = static_equilibrium(loaded, 0.0, q)
+            except SolverError:  # past rippling the plateau's zero stiffness needs smaller increments
+                q_new = static_equilibrium(loaded, 0.0, q, substeps=80)
+            q = q_new
+        except SolverError:  # reported as NaN (the status names it); the next bias restarts from rest
+            omega.append(np.nan)
+            deflection.append(np.nan)
+            q = None
+            continue
         w, _ = transverse_modes(system.beam, q, 1)
         omega.append(float(w[0]))
         deflection.append(float(system.beam.tip(q)[1]))
@@ -197,6 +207,9 @@ def run_resonance(scene: Scene) -> ResonanceResult:
         bias = np.asarray(spec.biases)
         bias_omega, bias_deflection = _bias_frequencies(system, scene, bias)
         method = "modal"
+        failed = [f"{b:g}" for b, w in zip(bias, bias_omega, strict=True) if not np.isfinite(w)]
+        if failed:
+            status = f"incomplete: no static equilibrium found at biases {', '.join(failed)} nN/nm"
         amplitude, omega = np.zeros(0), np.zeros(0)
     elif spec is not None:
         amplitudes = np.asarray(spec.amplitudes)
