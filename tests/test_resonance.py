@@ -9,14 +9,13 @@ import functools
 import h5py
 import numpy as np
 import pytest
+from helpers import single_mode_frequency_ratio
 
 import dynelastica as d
 from dynelastica._dynamics.scene import build
 from dynelastica._resonance.backbone import backbone, shooting_problem
 from dynelastica._resonance.ringdown import ring_down_curve
 from dynelastica._resonance.scene import euler_bernoulli_frequency, rippling_amplitude
-
-from helpers import single_mode_frequency_ratio
 
 SCENE = """
 mode = "dynamic"
