@@ -1,0 +1,31 @@
+"""Resonance with rippling: one API for the four ways to a frequency (docs/resonance.md).
+
+- modal: :func:`transverse_modes` of the beam linearised about any equilibrium (e.g. a
+  :func:`static_equilibrium` under a DC bias);
+- ring-down: :func:`ring_down` (per-cycle frequency, amplitude and damping ratio of a time series) and
+  :func:`ring_down_curve` (vmapped free vibrations of a beam at several amplitudes);
+- driven sweeps: :func:`driven_sweep` and :func:`peak`;
+- backbones by periodic orbits: :func:`backbone` (shooting with optimistix on the diffrax flow map)
+  and :func:`batched_orbits`.
+
+Scenes with a ``[resonance]`` table run through :func:`run_resonance` (``dynelastica.solve_scene``
+does it for them). Frequencies are in rad/ps, amplitudes in nm of transverse tip displacement.
+"""
+
+from ._dynamics.initial import static_equilibrium as static_equilibrium
+from ._dynamics.initial import transverse_modes as transverse_modes
+from ._resonance.backbone import Backbone as Backbone
+from ._resonance.backbone import backbone as backbone
+from ._resonance.backbone import batched_orbits as batched_orbits
+from ._resonance.backbone import shooting_problem as shooting_problem
+from ._resonance.ringdown import ResonanceCurve as ResonanceCurve
+from ._resonance.ringdown import ring_down_curve as ring_down_curve
+from ._resonance.scene import ResonanceResult as ResonanceResult
+from ._resonance.scene import euler_bernoulli_frequency as euler_bernoulli_frequency
+from ._resonance.scene import rippling_amplitude as rippling_amplitude
+from ._resonance.scene import run_resonance as run_resonance
+from ._resonance.signal import RingDown as RingDown
+from ._resonance.signal import ring_down as ring_down
+from ._resonance.sweep import Sweep as Sweep
+from ._resonance.sweep import driven_sweep as driven_sweep
+from ._resonance.sweep import peak as peak
