@@ -35,8 +35,9 @@ def _summary(result) -> list[str]:
     if isinstance(result, ResonanceResult):
         lines.append(
             f"linear frequency {result.linear_angular_frequency * 1e6 / (2 * np.pi):.4f} MHz "
-            f"(Euler–Bernoulli {result.euler_bernoulli * 1e6 / (2 * np.pi):.4f} MHz); "
-            f"method {result.method}; {result.wall_time:.1f} s"
+            f"(Euler–Bernoulli {result.euler_bernoulli * 1e6 / (2 * np.pi):.4f} MHz)"
+            + (f"; method {result.method}" if result.method else "")
+            + f"; {result.wall_time:.1f} s"
         )
         if np.isfinite(result.rippling_amplitude):
             lines.append(
