@@ -19,18 +19,11 @@ import json
 import pathlib
 import time
 
-import diffrax
-import equinox as eqx
-import jax
-import jax.numpy as jnp
 import numpy as np
 
 import dynelastica as d
-from dynelastica._dynamics.initial import mode_state, transverse_modes
 from dynelastica._dynamics.scene import build
-from dynelastica._dynamics.simulate import MAX_STEPS, _integrate, initial_state, stable_step
-from dynelastica._dynamics.verlet import VelocityVerlet
-from dynelastica._resonance.ringdown import SAMPLES_PER_PERIOD, _curve, _TipOutput
+from dynelastica._resonance.ringdown import ring_down_tubes
 from dynelastica._resonance.scene import rippling_amplitude
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -46,15 +39,15 @@ RELATIVE = {
     "harmonic": (0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2),
     "energetic": (0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2),
     "frictional": (0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2),
-    "viscous": (0.05, 0.1, 0.15, 0.2),  # the viscous phase update is ~40x dearer per step
+    "viscous": (0.1, 0.2),  # reduced: 3.4 s per lane-period warm (40-walled), ~10x energetic
 }
 #: mode-1 periods per run (ring_down needs >= 3 upward crossings)
-PERIODS = {"harmonic": 4.0, "energetic": 5.0, "frictional": 5.0, "viscous": 4.0}
+PERIODS = {"harmonic": 4.0, "energetic": 5.0, "frictional": 5.0, "viscous": 6.0}
 CYCLES = 2  # dissipative laws: the first two cycles
 #: the fixed relative amplitude of the effective-modulus figure (docs/resonance.md §5)
 FIXED = 0.1
 #: bias forces as fractions of w_0 = 2 M_0 / L², the uniform force whose static root moment is M_0
-BIAS_FRACTIONS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5)
+BIAS_FRACTIONS = (0.0, 0.25, 0.5, 0.75, 0.9, 1.0, 1.05, 1.1, 1.2, 1.4)
 VISCOUS_ETA = 1.0  # aJ·ps/nm²
 
 TEMPLATE = """title = "resonance study, {tube}, {law}"
@@ -83,73 +76,30 @@ def scene_text(tube: str, law: str, resonance: str) -> str:
     )
 
 
-def _one(system, y0, duration, dt, ts):
-    saved, *_ = _integrate(
-        system,
-        y0,
-        duration,
-        dt,
-        ts,
-        VelocityVerlet(),
-        diffrax.ConstantStepSize(),
-        MAX_STEPS,
-        diffrax.NoProgressMeter(),
-        _TipOutput(),
-    )
-    return saved["tip_displacement"][:, 1]
-
-
-#: module-level, so that it compiles once per (tree structure, batch size) and stays warm
-run_lanes = eqx.filter_jit(eqx.filter_vmap(_one, in_axes=(0, 0, 0, 0, 0)))
-
-
-def stack(trees):
-    return jax.tree_util.tree_map(lambda *x: jnp.stack(x), *trees)
-
-
 def law_batch(law: str, tubes=TUBES, relative=None) -> dict:
-    """One vmapped ring-down over all ``tubes`` × amplitudes of ``law``."""
+    """One vmapped ring-down (``ring_down_tubes``) over all ``tubes`` × amplitudes of ``law``: each
+    tube with its own stable step and run length (``PERIODS`` of its own mode 1)."""
     rel = np.asarray(RELATIVE[law] if relative is None else relative)
     periods = PERIODS[law]
-    saves = int(np.ceil(periods * SAMPLES_PER_PERIOD)) + 1
-    systems, states, durations, steps, tss, info = [], [], [], [], [], []
+    systems, scenes = [], []
     for tube in tubes:
         scene = d.parse_scene(scene_text(tube, law, 'amplitudes = [1.0]\nmethod = "ring-down"'))
-        system, _, _ = build(scene)
-        omega1 = float(transverse_modes(system.beam)[0][0])
-        duration = periods * 2 * np.pi / omega1
-        dt = stable_step(system)
-        info.append((tube, system, scene, omega1))
-        for a in rel * LENGTH:
-            systems.append(system)
-            states.append(initial_state(system, mode_state(system.beam, 1, float(a))))
-            durations.append(duration)
-            steps.append(dt)
-            tss.append(np.linspace(0.0, duration, saves))
+        systems.append(build(scene)[0])
+        scenes.append(scene)
     start = time.perf_counter()
-    tips = np.asarray(
-        run_lanes(stack(systems), stack(states), jnp.asarray(durations), jnp.asarray(steps), jnp.asarray(tss))
-    )
+    curves = ring_down_tubes(systems, rel * LENGTH, periods=periods, cycles=CYCLES)
     wall = time.perf_counter() - start
     out = {"relative_amplitude": rel.tolist(), "periods": periods, "wall_time": wall, "tubes": {}}
-    n = rel.size
-    for k, (tube, system, scene, omega1) in enumerate(info):
-        rows = slice(k * n, (k + 1) * n)
-        cols = {"amplitude": [], "angular_frequency": [], "damping_ratio": [], "spread": []}
-        for row in tips[rows]:
-            try:  # a lane that softened below three upward crossings in the run: NaN
-                c = _curve(tss[k * n], row[None], omega1, system.kinetics is not None, CYCLES, wall)
-                values = (c.amplitude[0], c.angular_frequency[0], c.damping_ratio[0], c.spread[0])
-            except d.DynelasticaError:
-                values = (np.nan,) * 4
-            for key, v in zip(cols, values, strict=True):
-                cols[key].append(float(v))
+    for tube, system, scene, c in zip(tubes, systems, scenes, curves, strict=True):
         out["tubes"][tube] = {
-            **cols,
-            "linear_angular_frequency": omega1,
+            "amplitude": c.amplitude.tolist(),
+            "angular_frequency": c.angular_frequency.tolist(),
+            "damping_ratio": c.damping_ratio.tolist(),
+            "spread": c.spread.tolist(),
+            "linear_angular_frequency": c.linear_angular_frequency,
             "rippling_amplitude": rippling_amplitude(system, scene),
         }
-    print(f"{law}: {len(systems)} lanes, {wall:.1f} s (compile included)", flush=True)
+    print(f"{law}: {len(tubes) * rel.size} lanes, {wall:.1f} s (compile included)", flush=True)
     return out
 
 
@@ -181,8 +131,15 @@ def bias_study() -> dict:
                 "deflection": r.bias_deflection.tolist(),
                 "linear_angular_frequency": r.linear_angular_frequency,
                 "w0": w0,
+                "status": r.status,
                 "wall_time": r.wall_time,
             }
+            print(
+                f"bias {tube} {law} ({r.wall_time:.1f} s, {r.status}): "
+                + " ".join(f"{w * 1e6 / (2 * np.pi):.1f}" for w in r.bias_angular_frequency)
+                + " MHz",
+                flush=True,
+            )
         out["tubes"][tube] = res
         print(f"bias {tube}: done", flush=True)
     return out
