@@ -17,8 +17,9 @@ secant predictor from the last two orbits.
 unknowns by those modes' amplitudes, axial DOFs relaxed): a reduced shooting that still converges where
 the energetic law's relaxed energy, only C¹ at the Maxwell plateau's ends, makes the exact orbit's
 Newton iteration stall (measured on a 20-walled cantilever of 200 nm, 8 elements: exact shooting
-converges up to 19 nm, 3 % past the rippling amplitude 18.5 nm; the m = 3 reduction to 30 nm with
-the ring-down frequencies to 3e-3). Its orbit is not exact: the higher modes are left free.
+with adaptive continuation, ``refinements``, converges up to 20 nm, 7 % past the rippling amplitude
+18.7 nm, and stalls at 22 nm; the m = 3 reduction converges to 30 nm and agrees with the ring-down
+frequencies to 3e-3). Its orbit is not exact: the higher modes are left free.
 """
 
 from __future__ import annotations
@@ -228,11 +229,13 @@ def backbone(
     problem: _Shooting | None = None,
     progress: bool = True,
     stop_on_failure: bool = False,
+    refinements: int = 0,
 ) -> Backbone:
     """Periodic orbits of the conservative ``system`` at each tip amplitude (nm), by shooting with
     continuation in increasing amplitude. Orbits that do not converge are reported (``converged``
     False, frequency NaN) and the continuation restarts from the linear mode at the next amplitude;
-    with ``stop_on_failure`` the larger amplitudes are not tried (they stay unconverged)."""
+    with ``stop_on_failure`` the larger amplitudes are not tried (they stay unconverged). With
+    ``refinements = r`` > 0 a failed step is halved (from the last orbit found) up to r times."""
     amplitudes = np.asarray(amplitudes, dtype=float)
     if (
         amplitudes.ndim != 1
@@ -266,18 +269,25 @@ def backbone(
         if failed and stop_on_failure:
             peak[k] = a
             continue
-        if len(history) >= 2:  # secant predictor in the amplitude
-            (a0, x0), (a1, x1) = history[-2], history[-1]
-            x_guess = x1 + (x1 - x0) * (a - a1) / (a1 - a0)
-        elif history:
-            x_guess = history[-1][1]
-        else:
-            x_guess = np.asarray(problem.guess(a))
-        x, converged, its, res, tip_peak, kappa = _solve(problem, jnp.asarray(x_guess), jnp.asarray(a))
+        target, halvings, its = a, 0, 0
+        while True:
+            x, converged, n_its, res, tip_peak, kappa = _solve(
+                problem, jnp.asarray(_predict(problem, history, target)), jnp.asarray(target)
+            )
+            its += int(n_its)
+            if bool(converged):
+                if target == a:
+                    break
+                history.append((target, np.asarray(x)))  # an intermediate orbit: continue from it
+                target = a
+                continue
+            if not history or halvings >= refinements:
+                break
+            # adaptive continuation: halve the step from the last orbit found (past rippling the
+            # energetic orbits change fast: 19 → 20 nm fails, 0.1–0.2 nm steps converge, measured)
+            target = history[-1][0] + 0.5 * (target - history[-1][0])
+            halvings += 1
         converged = bool(converged)
-        if not converged and history:  # retry from the linear mode
-            x, converged, its2, res, tip_peak, kappa = _solve(problem, problem.guess(a), jnp.asarray(a))
-            its, converged = int(its) + int(its2), bool(converged)
         iterations[k], residual[k] = int(its), float(res)
         if converged:
             x = np.asarray(x)
@@ -304,6 +314,17 @@ def backbone(
         method,
         time.perf_counter() - start,
     )
+
+
+def _predict(problem: _Shooting, history, a):
+    """Initial guess at amplitude ``a``: secant through the last two orbits, else the last one, else
+    the linear mode."""
+    if len(history) >= 2:
+        (a0, x0), (a1, x1) = history[-2], history[-1]
+        return x1 + (x1 - x0) * (a - a1) / (a1 - a0)
+    if history:
+        return history[-1][1]
+    return np.asarray(problem.guess(a))
 
 
 def batched_orbits(

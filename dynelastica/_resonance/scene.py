@@ -22,6 +22,8 @@ from .._scene import Scene
 from .backbone import Backbone, backbone
 from .ringdown import ResonanceCurve, ring_down_curve
 
+#: halvings of a failed continuation step allowed per amplitude (backbone's ``refinements``)
+SHOOTING_REFINEMENTS = 5
 #: β₁L of the Euler–Bernoulli cantilever (docs/model.md)
 BETA1_L = 1.8751040687
 
@@ -145,6 +147,7 @@ def _frequencies(system, scene, spec, amplitudes, harmonic: Backbone | None):
             modes=spec.modes,
             progress=scene.dynamic.progress,
             stop_on_failure=method == "auto",
+            refinements=SHOOTING_REFINEMENTS,
         )
         label = bb.method
         amplitude[todo], omega[todo] = bb.amplitude, bb.angular_frequency
