@@ -154,3 +154,21 @@ def test_held_out_tube_softening_against_an_independent_single_mode_model():
     # the stiffer: measured 2–6 % above the beam at 12–20 nm on the 30- and 40-walled tubes
     assert curve.frequency_ratio[1] < 0.95
     assert 0.0 < 1 / ratio[1] - 1 < 0.08
+
+
+def test_bias_frequency_follows_harmonic_below_rippling_and_drops_past_it():
+    """Small oscillations about a statically biased cantilever (DC + small AC), energetic law:
+    w₀ = 2 M₀ / L² puts the static root moment at M₀. Past it (Newton, then Dogleg, with the bias
+    ramped from the previous equilibrium) the rippled root softens the tube."""
+    law = d.PhaseTransformingBending.from_tube(d.Tube.from_preset("20-walled"))
+    w0 = 2 * float(law.maxwell_moment) / 200.0**2
+    text = SCENE.format(law="energetic", amplitudes=[1.0], method="modal").replace(
+        "amplitudes = [1.0]", f"biases = [0.0, {0.5 * w0}, {1.2 * w0}]"
+    )
+    result = d.solve_scene(d.parse_scene(text))
+    assert result.status == "complete"
+    omega = result.bias_angular_frequency / result.linear_angular_frequency
+    assert omega[0] == pytest.approx(1.0, abs=1e-8)  # measured 1.8e-10 (the static residual floor)
+    assert 1.0 < omega[1] < 1.01  # below rippling: the harmonic tube, slightly stiffened (measured 1.00096)
+    assert omega[2] < 0.8  # past it (measured 0.638 at 1.2 w₀)
+    assert result.bias_deflection[2] > result.bias_deflection[1] > 0

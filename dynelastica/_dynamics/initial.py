@@ -67,27 +67,50 @@ def mode_state(beam: Beam, mode: int, tip_amplitude: float) -> Float[Array, " do
     return relax_axial(beam, q)
 
 
+#: a static state is accepted when max |F_int + F_ext| / scale is below this (the round-off floor
+#: of the residual is ~4e-10, measured)
+EQUILIBRIUM_TOLERANCE = 1e-7
+
+
 @eqx.filter_jit
-def _equilibrium_step(system: MechanicalSystem, q, t, fraction, scale):
+def _equilibrium_step(system: MechanicalSystem, q, t, fraction, scale, trust_region: bool = False):
     def residual(q, args):
         return (system.internal_force(q) + fraction * system.external_force(t, q)) / scale
 
     # atol: the residual's round-off floor is ~4e-10 (EA ε with EA ~1e5 nN; measured on a 20-walled
     # tube at rest), so 1e-12 was unreachable and Newton reported failure at converged states
-    return optx.root_find(residual, optx.Newton(rtol=1e-10, atol=1e-8), q, max_steps=100, throw=False)
+    if trust_region:
+        solver = optx.Dogleg(rtol=1e-10, atol=1e-8)
+        sol = optx.root_find(residual, solver, q, max_steps=500, throw=False)
+    else:
+        sol = optx.root_find(residual, optx.Newton(rtol=1e-10, atol=1e-8), q, max_steps=100, throw=False)
+    return sol.value, jnp.max(jnp.abs(residual(sol.value, None)))
 
 
-def static_equilibrium(system: MechanicalSystem, t: float = 0.0, q0=None, substeps: int = 10):
+def static_equilibrium(
+    system: MechanicalSystem, t: float = 0.0, q0=None, substeps: int = 10, ramp_from: float = 0.0
+):
     """Equilibrium F_int(q) + F_ext(t, q) = 0 by Newton (optimistix), with the loads ramped in
-    ``substeps`` equal increments from ``q0`` (default: rest) for robustness at large loads."""
+    ``substeps`` equal increments from ``ramp_from`` (a fraction of the loads that ``q0`` already
+    balances; default 0: from rest) to 1, for robustness at large loads.
+
+    Where Newton fails (the energetic law's relaxed energy is only C¹ at the ends of the Maxwell plateau,
+    and a rippled root can make Newton cycle: measured on a biased 20-walled cantilever past 1.1 w₀),
+    optimistix's trust-region Dogleg retries from the same state; a state is accepted when its scaled
+    residual is below ``EQUILIBRIUM_TOLERANCE``."""
     beam = system.beam
     q = beam.rest() if q0 is None else jnp.asarray(q0)
     scale = jnp.maximum(1.0, jnp.max(jnp.abs(system.external_force(t, q))))
+    time = jnp.asarray(t, dtype=float)
     for k in range(1, substeps + 1):
-        sol = _equilibrium_step(system, q, jnp.asarray(t, dtype=float), jnp.asarray(k / substeps), scale)
-        if sol.result != optx.RESULTS.successful:
+        fraction = jnp.asarray(ramp_from + (1.0 - ramp_from) * k / substeps)
+        q_new, residual = _equilibrium_step(system, q, time, fraction, scale)
+        if not float(residual) < EQUILIBRIUM_TOLERANCE:
+            q_new, residual = _equilibrium_step(system, q, time, fraction, scale, True)
+        if not float(residual) < EQUILIBRIUM_TOLERANCE:
             raise SolverError(
-                f"static initial state: Newton did not converge at load fraction {k}/{substeps}"
+                f"static initial state: Newton and Dogleg did not converge at load fraction {k}/{substeps} "
+                f"(scaled residual {float(residual):.2e})"
             )
-        q = sol.value
+        q = q_new
     return q

@@ -171,17 +171,20 @@ def _bias_frequencies(system: MechanicalSystem, scene: Scene, biases):
             f"harmonic and energetic laws; law = {scene.law!r} carries a phase state"
         )
     omega, deflection = [], []
-    q = None
+    q, previous = None, 0.0
     for value in biases:
+        # continue from the last equilibrium: ramp from its bias (not from zero) to this one
+        ramp = previous / value if (q is not None and value != 0 and 0 <= previous / value <= 1) else 0.0
+        start = q if ramp > 0 else None
         loaded = MechanicalSystem(
             system.beam, system.loads + (DistributedForce((0.0, 1.0), Constant(value)),), system.damping, None
         )
         try:
             try:
-                q_new = static_equilibrium(loaded, 0.0, q)
+                q_new = static_equilibrium(loaded, 0.0, start, ramp_from=ramp)
             except SolverError:  # past rippling the plateau's zero stiffness needs smaller increments
-                q_new = static_equilibrium(loaded, 0.0, q, substeps=80)
-            q = q_new
+                q_new = static_equilibrium(loaded, 0.0, start, substeps=80, ramp_from=ramp)
+            q, previous = q_new, value
         except SolverError:  # reported as NaN (the status names it); the next bias restarts from rest
             omega.append(np.nan)
             deflection.append(np.nan)
