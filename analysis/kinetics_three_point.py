@@ -59,9 +59,10 @@ deflection = [0.0, 20.0, 0.0]
 points = 20
 """
 
-#: largest step, ps: about T₁/11 (the supported half model has T₁ ≈ 136 ps); slow loading is
-#: resolved far better than the period (docs/dynamics.md §4)
-MAX_DT = 12.5
+#: largest step, ps: about T₁/43 (the supported half model has T₁ ≈ 136 ps). Not T₁/10 as for the
+#: cantilever study: at 12.5 ps the energetic force error is 3.4 % (1.0 % here) and the slow viscous
+#: dissipation 1.8 × its value here, from the snaps of cells across the plateau (step check, table 3)
+MAX_DT = 3.125
 
 VISCOUS = '[kinetics]\neta = 1.0\nthresholds = "none"\n'
 VISCOPLASTIC = '[kinetics]\neta = 1.0\nthresholds = "frictional"\n'
@@ -74,9 +75,9 @@ LAWS = (
 )
 
 
-def run(law, duration, elements, kinetics=""):
-    # saves on step times (every 1/160 of the duration), dt ≤ MAX_DT
-    per_save = max(1, int(np.ceil(duration / 160 / MAX_DT)))
+def run(law, duration, elements, kinetics="", max_dt=MAX_DT):
+    # saves on step times (every 1/160 of the duration), dt ≤ max_dt
+    per_save = max(1, int(np.ceil(duration / 160 / max_dt)))
     dt = duration / 160 / per_save
     text = SCENE.format(law=law, duration=duration, elements=elements, dt=dt) + kinetics
     scene = d.parse_scene(text)
@@ -227,6 +228,35 @@ def main() -> None:
             flush=True,
         )
     record["rate_sweep"] = rows
+
+    print(f"\n## 3. Step check at {loop_duration:.3g} ps\n")
+    print(
+        "| law | dt (ps) | force error (of peak) | rippled length error (of ℓ) | boundary dissipation (aJ) | "
+        "∮F dδ (aJ) |"
+    )
+    print("|---|---|---|---|---|---|")
+    steps = []
+    for label, law, extra in (LAWS[0], LAWS[2]):  # frictional: 1.72 % at T₁/40, 1.76 % at 13.5 ps (1.6e5 ps)
+        for max_dt in (12.5, MAX_DT / 2):  # MAX_DT itself: table 1
+            result, _ = run(law, loop_duration, n, extra, max_dt)
+            e = errors(result)
+            area = loop_area(result.path["deflection"], result.path["force"])
+            steps.append(
+                {
+                    "law": label,
+                    "dt_ps": result.dt,
+                    "force_error": e[0],
+                    "rippled_length_error": e[1],
+                    "dissipated_aJ": dissipation(result),
+                    "loop_area_aJ": area,
+                }
+            )
+            print(
+                f"| {label} | {result.dt:.4g} | {e[0]:.3e} | {e[1]:.3e} | {dissipation(result):.3f} | "
+                f"{area:.2f} |",
+                flush=True,
+            )
+    record["step_check"] = steps
     out = ROOT / "analysis" / "results" / "kinetics_three_point.json"
     out.write_text(json.dumps(record, indent=1) + "\n")
     print(f"\nwrote {out}")
