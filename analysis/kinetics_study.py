@@ -26,6 +26,7 @@ import numpy as np
 
 import dynelastica as d
 from dynelastica._dynamics.scene import run_dynamic
+from dynelastica._io import energy_balance
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 TUBE = d.Tube.from_preset("20-walled")
@@ -82,10 +83,10 @@ def dissipation(result):
 
 
 def audit(result):
+    """Largest |KE + U + D − W − E₀| over the largest KE + U."""
     out = result.trajectory.outputs
-    total = (np.asarray(out["kinetic"]) + np.asarray(out["elastic"]) + np.asarray(out["dissipated"])
-             - np.asarray(out["external_work"]))
-    return float(np.max(np.abs(total - total[0])) / np.max(np.asarray(out["kinetic"]) + np.asarray(out["elastic"])))
+    peak = np.max(np.asarray(out["kinetic"]) + np.asarray(out["elastic"]))
+    return float(np.max(np.abs(energy_balance(out))) / peak)
 
 
 def main() -> None:

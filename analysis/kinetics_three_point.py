@@ -28,6 +28,7 @@ import time
 import numpy as np
 
 import dynelastica as d
+from analysis.kinetics_study import audit
 from dynelastica._dynamics.scene import run_dynamic
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -112,18 +113,6 @@ def dissipation(result):
 def loop_area(deflection, force):
     """∮F dδ along the path, aJ: every dissipation of the cycle (boundaries and structural damping)."""
     return float(np.trapezoid(np.asarray(force), np.asarray(deflection)))
-
-
-def audit(result):
-    out = result.trajectory.outputs
-    total = (
-        np.asarray(out["kinetic"])
-        + np.asarray(out["elastic"])
-        + np.asarray(out["dissipated"])
-        - np.asarray(out["external_work"])
-    )
-    scale = np.max(np.asarray(out["kinetic"]) + np.asarray(out["elastic"]))
-    return float(np.max(np.abs(total - total[0])) / scale)
 
 
 def main() -> None:

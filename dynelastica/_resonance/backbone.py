@@ -33,7 +33,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
-from jaxtyping import Array, Float
+from jaxtyping import Array
 
 from .._beam.modal import modal_analysis
 from .._dynamics.initial import mode_state, relax_axial, transverse_modes
@@ -175,6 +175,10 @@ def _solve(problem: _Shooting, x0, amplitude):
     residual, peak, curvature = problem.full_residual(sol.value, amplitude)
     ok = (sol.result == optx.RESULTS.successful) & jnp.all(jnp.isfinite(sol.value))
     return sol.value, ok, sol.stats["num_steps"], residual, peak, curvature
+
+
+#: one compilation per beam structure and batch size (not a new vmap per call)
+_solve_batch = eqx.filter_jit(eqx.filter_vmap(_solve, in_axes=(None, 0, 0)))
 
 
 def shooting_problem(
@@ -335,15 +339,7 @@ def batched_orbits(
     problem = shooting_problem(system, modes) if problem is None else problem
     amplitudes = jnp.asarray(amplitudes, dtype=float)
     guesses = jnp.stack([problem.guess(float(a)) for a in amplitudes])
-    x, ok, *_ = eqx.filter_vmap(_solve, in_axes=(None, 0, 0))(problem, guesses, amplitudes)
+    x, ok, *_ = _solve_batch(problem, guesses, amplitudes)
     omega = np.pi / np.asarray(jax.vmap(problem.period_half)(x))
     ok = np.asarray(ok)
     return np.where(ok, omega, np.nan), ok
-
-
-def orbit_tip(
-    problem: _Shooting, initial: Float[Array, " dofs"], half_period: float, samples: int = ORBIT_SAMPLES
-):
-    """Transverse tip displacement (nm) along the half orbit from ``initial`` (for plots)."""
-    _, (tip, _) = problem.flow(jnp.asarray(initial), jnp.asarray(half_period), samples)
-    return np.asarray(tip)

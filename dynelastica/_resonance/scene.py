@@ -20,7 +20,7 @@ from .._dynamics.time_functions import Constant
 from .._errors import SceneError, SolverError
 from .._scene import Scene
 from .backbone import Backbone, backbone
-from .ringdown import ResonanceCurve, ring_down_curve
+from .ringdown import ring_down_curve
 
 #: halvings of a failed continuation step allowed per amplitude (backbone's ``refinements``)
 SHOOTING_REFINEMENTS = 5
@@ -134,10 +134,7 @@ def _frequencies(system, scene, spec, amplitudes, harmonic: Backbone | None):
         if method == "auto":  # the rippled orbits: exact shooting stalls there (backbone.py), ring down
             label = "shooting+ring-down" if same.any() else "ring-down"
             if todo.size:
-                curve = ring_down_curve(system, amplitudes[todo], periods=spec.periods)
-                amplitude[todo], omega[todo] = curve.amplitude, curve.angular_frequency
-                for k in todo:
-                    points[k] = "ring-down"
+                _ring_down_into(system, spec, amplitudes, todo, amplitude, omega, points)
             return amplitude, omega, None, tuple(points), label
     label = "shooting" if spec.modes is None else f"shooting ({spec.modes} modes)"
     if todo.size:
@@ -155,13 +152,17 @@ def _frequencies(system, scene, spec, amplitudes, harmonic: Backbone | None):
             points[k] = bb.method if ok else "not converged"
         if method == "auto" and not bb.converged.all():
             # past the last converged orbit (the relaxed energy's C¹ kinks stall Newton), ring down
-            failed = todo[~bb.converged]
-            curve: ResonanceCurve = ring_down_curve(system, amplitudes[failed], periods=spec.periods)
-            amplitude[failed], omega[failed] = curve.amplitude, curve.angular_frequency
-            for k in failed:
-                points[k] = "ring-down"
+            _ring_down_into(system, spec, amplitudes, todo[~bb.converged], amplitude, omega, points)
             label = f"{label}+ring-down"
     return amplitude, omega, None, tuple(points), label
+
+
+def _ring_down_into(system, spec, amplitudes, which, amplitude, omega, points) -> None:
+    """Fill ``amplitude``, ``omega`` and ``points`` at the indices ``which`` by ring-down."""
+    curve = ring_down_curve(system, amplitudes[which], periods=spec.periods)
+    amplitude[which], omega[which] = curve.amplitude, curve.angular_frequency
+    for k in which:
+        points[k] = "ring-down"
 
 
 def _bias_frequencies(system: MechanicalSystem, scene: Scene, biases):
