@@ -5,8 +5,9 @@
 - ring-down: :func:`ring_down` (per-cycle frequency, amplitude and damping ratio of a time series) and
   :func:`ring_down_curve` (vmapped free vibrations of a beam at several amplitudes);
 - driven sweeps: :func:`driven_sweep` and :func:`peak`;
-- backbones by periodic orbits: :func:`backbone` (shooting with optimistix on the diffrax flow map)
-  and :func:`batched_orbits`.
+- backbones by periodic orbits: :func:`backbone` (shooting with optimistix on the diffrax flow map),
+  :func:`batched_orbits`, and :func:`branch` (pseudo-arclength continuation of the family of orbits,
+  the amplitude an unknown too, through its folds).
 
 Scenes with a ``[resonance]`` table run through :func:`run_resonance` (``dynelastica.solve_scene``
 does it for them). Frequencies are in rad/ps, amplitudes in nm of transverse tip displacement.
@@ -15,8 +16,10 @@ does it for them). Frequencies are in rad/ps, amplitudes in nm of transverse tip
 from ._dynamics.initial import static_equilibrium as static_equilibrium
 from ._dynamics.initial import transverse_modes as transverse_modes
 from ._resonance.backbone import Backbone as Backbone
+from ._resonance.backbone import Branch as Branch
 from ._resonance.backbone import backbone as backbone
 from ._resonance.backbone import batched_orbits as batched_orbits
+from ._resonance.backbone import branch as branch
 from ._resonance.backbone import shooting_problem as shooting_problem
 from ._resonance.ringdown import ResonanceCurve as ResonanceCurve
 from ._resonance.ringdown import ring_down_curve as ring_down_curve

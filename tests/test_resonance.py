@@ -13,7 +13,7 @@ from helpers import single_mode_frequency_ratio
 
 import dynelastica as d
 from dynelastica._dynamics.scene import build
-from dynelastica._resonance.backbone import backbone, shooting_problem
+from dynelastica._resonance.backbone import backbone, branch, shooting_problem
 from dynelastica._resonance.ringdown import ring_down_curve
 from dynelastica._resonance.scene import euler_bernoulli_frequency, rippling_amplitude
 
@@ -172,3 +172,62 @@ def test_bias_frequency_follows_harmonic_below_rippling_and_drops_past_it():
     assert 1.0 < omega[1] < 1.01  # below rippling: the harmonic tube, slightly stiffened (measured 1.00096)
     assert omega[2] < 0.8  # past it (measured 0.638 at 1.2 w₀)
     assert result.bias_deflection[2] > result.bias_deflection[1] > 0
+
+
+def test_branch_reproduces_the_harmonic_backbone():
+    """Pseudo-arclength continuation (amplitude an unknown) lands on the same orbits as shooting at
+    fixed amplitude: the frequencies at the branch's own amplitudes agree to round-off."""
+    system, shoot = problem("harmonic")
+    path = branch(system, (5.0, 6.0), max_points=2, problem=shoot, progress=False)
+    assert path.converged.all() and path.folds.size == 0 and path.stop == "max_points"
+    assert np.all(np.diff(path.amplitude) > 0) and np.all(path.amplitude_slope > 0)
+    new = path.amplitude[2:]  # the continued points (7 and 8.5 nm: the step grows after easy points)
+    assert new[-1] > 8.0
+    np.testing.assert_allclose(path.peak_amplitude, path.amplitude, rtol=1e-6)  # harmonic: turning = peak
+    fixed = backbone(system, new, problem=shoot, progress=False)
+    # both are Newton solutions to 1e-7 in the unknowns, quadratically convergent: measured ≤ 8e-16
+    np.testing.assert_allclose(path.angular_frequency[2:], fixed.angular_frequency, rtol=1e-8, atol=0)
+    assert np.all(path.residual < 1e-8)  # measured ≤ 4e-11
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"start": (5.0, 5.0)}, "start"),
+        ({"start": (5.0, -1.0)}, "start"),
+        ({"max_points": 0}, "max_points"),
+        ({"arclength_step": -1.0}, "arclength_step"),
+        ({"max_amplitude": 4.0}, "max_amplitude"),
+        ({"min_amplitude": 6.0}, "min_amplitude"),
+    ],
+)
+def test_branch_rejects_bad_arguments(kwargs, message):
+    system, shoot = problem("harmonic")
+    kwargs = {"start": (5.0, 6.0)} | kwargs
+    with pytest.raises(d.DynelasticaError, match=message):
+        branch(system, kwargs.pop("start"), problem=shoot, progress=False, **kwargs)
+
+
+def test_energetic_branch_passes_its_first_fold():
+    """Past rippling the energetic family of orbits folds (the amplitude turns back along the branch),
+    so continuation in the amplitude alone must fail there; pseudo-arclength passes the fold. On 4
+    elements (A₀ = 18.97 nm) from 1.02/1.04 A₀ the fold is at 20.81 nm (measured, ω/ω₁ = 0.9938)."""
+    four = d.parse_scene(
+        SCENE.format(law="energetic", amplitudes=[1.0], method="shooting").replace(
+            "elements = 8", "elements = 4"
+        )
+    )
+    system, _, _ = build(four)
+    a0 = rippling_amplitude(system, four)
+    path = branch(system, (1.02 * a0, 1.04 * a0), max_points=9, progress=False)
+    assert path.converged.all()
+    assert np.all(path.residual < 1e-8)  # measured ≤ 5e-12
+    assert path.folds.size >= 1
+    k = path.fold_index[0]
+    # A rises to the fold, then falls: the first fold is the branch's largest amplitude so far
+    assert np.all(np.diff(path.amplitude[: k + 1]) > 0) and path.amplitude[k + 1] < path.amplitude[k]
+    assert path.folds[0] >= path.amplitude.max() - 1e-9 * a0
+    assert 1.05 * a0 < path.folds[0] < 1.2 * a0
+    # and the beam is softer there than at rest, and softening along the branch up to it
+    assert path.fold_frequencies[0] < path.linear_angular_frequency
+    assert np.all(np.diff(path.angular_frequency[: k + 1]) < 0)
