@@ -163,3 +163,36 @@ def test_boundaries_of_a_sharp_profile():
     weights = np.asarray(GAUSS_WEIGHTS) * h
     b = boundaries(lam, h)
     assert b[0] == pytest.approx(h + 0.5 * weights[0]) and np.all(np.isnan(b[1:]))
+
+
+@pytest.mark.parametrize("drop", [0.0, 100.0, 300.0, 1e4])
+def test_well_destruction_band_is_smeared_over_the_cell(drop):
+    """The band of fractions a cell may hold when its moment falls by ΔM across it: λ ≥ the fraction
+    of the cell above M_M, λ ≤ the fraction above M_m, each a fixed point in M(κ, λ). With ΔM > 0 the
+    cell's moment along the band rises with κ (a stable response under force control: no snap);
+    with ΔM = 0 it is the pointwise rule, M = M_M on the plateau. A cell never advances where
+    M < M_0 nor retreats where M > M_0 (ΔM capped), so the released energy is never negative."""
+    from dynelastica._beam.phase import _band
+
+    b = BENDING
+    m_m, m_big, m_0 = float(b.min_rippled_moment), float(b.max_smooth_moment), float(b.maxwell_moment)
+    k = jnp.linspace(0.8, 1.8, 2001) * m_big / float(b.bending_stiffness)
+    lam_min, lam_max, m_lo, m_hi = (np.asarray(x) for x in _band(b, k, jnp.full_like(k, drop)))
+    assert np.all((0 <= lam_min) & (lam_min <= lam_max) & (lam_max <= 1))
+    eff = min(drop, m_big - m_0, m_0 - m_m)
+    for lam, edge, moment in ((lam_min, m_big, m_hi), (lam_max, m_m, m_lo)):
+        inside = (lam > 1e-9) & (lam < 1 - 1e-9)
+        assert inside.sum() > 10
+        m = _moments(k, jnp.asarray(lam))
+        np.testing.assert_allclose(moment[inside], m[inside], rtol=1e-10)
+        if eff == 0.0:
+            np.testing.assert_allclose(m[inside], edge, rtol=1e-10)
+        else:
+            np.testing.assert_allclose(lam[inside], (m[inside] - edge) / eff + 0.5, atol=1e-9)
+    m = _moments(k, jnp.asarray(lam_min))
+    inside = (lam_min > 1e-9) & (lam_min < 1 - 1e-9)
+    if eff > 0:
+        assert np.all(np.diff(m[inside]) > 0)
+    assert np.all(m[lam_min > 1e-9] > m_0)
+    m = _moments(k, jnp.asarray(lam_max))
+    assert np.all(m[lam_max < 1 - 1e-9] < m_0)

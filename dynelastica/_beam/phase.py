@@ -7,9 +7,16 @@ length is Σ ℓ_g λ_g. The cells, in order of arc length, form the tube.
 
 One kinetic update, at fixed coordinates (curvatures κ_g) over a time step Δt, per cell:
 
-1. Well destruction (always): λ is confined to the band where both phases of the mixture exist,
-   M(κ, λ) ∈ [M_m, M_M]: smooth material cannot carry |M| > M_M, rippled material |M| < M_m.
-   At fixed κ, M falls as λ grows, so the band is an interval [λ_lo, λ_hi] of fractions.
+1. Well destruction (always): smooth material cannot carry |M| > M_M, rippled material |M| < M_m.
+   The moment is read as linear across the cell, falling by ΔM_g = |d|M|/ds| ℓ_g (the slope from
+   the neighbouring cells), with the rippled part on the high side; so λ must be at least the
+   fraction of the cell above M_M and at most the fraction above M_m (``_band``). At fixed κ, M
+   falls as λ grows, so the band is an interval [λ_lo, λ_hi] of fractions. Why not the pointwise
+   rule M(κ, λ) ∈ [M_m, M_M] (the limit ΔM = 0): under force control a cell's moment is set by the
+   load, and a cell pinned at M_M has no stiffness left, so each cell transformed in one snap
+   that rang the beam (measured, 20-walled cantilever cycle, 12 elements, 3.2e5 ps: deflection
+   error 2.5 % → 1.9 %, rippled length 3.0 % → 2.1 % of ℓ, boundary dissipation 1.068 → 1.043 of
+   the static loop area with the band smeared).
 2. Boundary motion by the kinetic law, backward Euler: λ₁ = λ₀ + Δt ṡ(f(M(κ, λ₁)))/ℓ_g,
    where ṡ = v(f) is the law's mobility (0 for the frictional law, which thus moves only by step 1).
    It is solved for M on the band (λ(M) is explicit and decreasing, ṡ(f(M)) increasing: a unique
@@ -38,7 +45,7 @@ from .._bending.mixture import extended_driving_force, fraction_at_moment, mixtu
 from .._bending.phase_transforming import PhaseTransformingBending
 from .._custom_types import Scalar
 from .._errors import DynelasticaError
-from .mesh import GAUSS_WEIGHTS
+from .mesh import GAUSS_WEIGHTS, GAUSS_XI
 
 #: |λ − 0| or |λ − 1| below this counts as fully smooth / fully rippled.
 _FULL = 1e-12
@@ -46,6 +53,9 @@ _FULL = 1e-12
 #: mobility is smooth; at the viscous law's kink (f = f_c) the bisection fallback needs up to ~40
 #: (8 iterations measured a 3.5 % change in a viscous cycle's dissipation).
 _NEWTON_ITERATIONS = 40
+#: Illinois iterations of the well-destruction band (``_band``): λ to ~1e-15 in 8 (measured, 20-walled
+#: law, ΔM = 0…400 aJ, |κ| from 0.5 to 3 κ_M)
+_BAND_ITERATIONS = 8
 
 
 class PhaseKinetics(eqx.Module):
@@ -82,16 +92,107 @@ def _neighbours(x, pad):
     return left.reshape(x.shape), right.reshape(x.shape)
 
 
-def _band(bending: PhaseTransformingBending, k):
-    """(M_lo, M_hi, forced smooth, forced rippled) of the cells at |κ| = k: the moments they may carry,
-    with λ(M_lo) = λ_hi and λ(M_hi) = λ_lo, and where they are too little curved to hold rippled
-    material or too curved to hold smooth material."""
-    b, c, a = bending.bending_stiffness, bending.rippling_prefactor, bending.exponent
-    pure_h = a * c * k ** (a - 1.0)  # M of a fully rippled cell
-    pure_l = b * k  # M of a fully smooth cell
-    lo = jnp.clip(jnp.maximum(bending.min_rippled_moment, pure_h), None, bending.max_smooth_moment)
-    hi = jnp.clip(jnp.minimum(bending.max_smooth_moment, pure_l), bending.min_rippled_moment, None)
-    return lo, jnp.maximum(hi, lo), pure_l <= bending.min_rippled_moment, pure_h >= bending.max_smooth_moment
+def cell_centres(beam) -> Float[Array, "elements gauss"]:
+    """Reference arc length of each cell's Gauss point, nm."""
+    h = beam.mesh.element_length
+    return (jnp.arange(beam.mesh.elements)[:, None] + jnp.asarray(GAUSS_XI)[None, :]) * h
+
+
+def moment_drop(beam, moment) -> Array:
+    """ΔM_g: how much |M| changes across each cell, |d|M|/ds| ℓ_g, with the slope from the
+    neighbouring cells (central differences; one-sided at the ends), aJ."""
+    s = cell_centres(beam).reshape(-1)
+    m = jnp.abs(moment).reshape(-1)
+    if m.size < 2:
+        return jnp.zeros_like(moment)
+    slope = jnp.gradient(m, s)
+    return (jnp.abs(slope) * cell_lengths(beam).reshape(-1)).reshape(moment.shape)
+
+
+def _band(bending: PhaseTransformingBending, k, drop):
+    """The fractions a cell at |κ| = k may hold (well destruction, module docstring step 1), and the
+    moments they carry: (λ_min, λ_max, M(λ_max), M(λ_min)).
+
+    The moment falls by ``drop`` (ΔM ≥ 0) across the cell, linearly, its rippled part on the high
+    side. Smooth material cannot carry more than M_M and rippled material less than M_m at any point
+    of the cell, so with M the cell's (mean) moment
+
+        λ ≥ t_M(M) = clip((M − M_M)/ΔM + ½, 0, 1),    λ ≤ t_m(M) = clip((M − M_m)/ΔM + ½, 0, 1),
+
+    each a fixed point since M = M(κ, λ) falls as λ grows: solved by bisection on M over the cell's
+    range [M(κ, 1), M(κ, 0)], where λ(M) is explicit and decreasing. ΔM = 0 is the pointwise rule
+    (M(κ, λ) ∈ [M_m, M_M]). ΔM is capped at min(M_M − M_0, M_0 − M_m), so a cell advances only
+    where M > M_0 (f > 0) and retreats only where M < M_0: the update never releases negative
+    energy, on any mesh.
+    """
+    m_m, m_big, m_0 = bending.min_rippled_moment, bending.max_smooth_moment, bending.maxwell_moment
+    drop = jnp.clip(drop, 1e-12 * m_big, jnp.minimum(m_big - m_0, m_0 - m_m))
+    pure_h = bending.exponent * bending.rippling_prefactor * k ** (bending.exponent - 1.0)  # M(κ, 1)
+    pure_l = bending.bending_stiffness * k  # M(κ, 0)
+    both = pure_h < pure_l  # else κ is below the branches' crossing: no rippled material possible
+
+    def threshold(m, edge):
+        return jnp.clip((m - edge) / drop + 0.5, 0.0, 1.0)
+
+    def solve(edge):
+        # root of λ(M) − t(M), decreasing in M, on [pure_h, pure_l]
+        def residual(m):
+            return fraction_at_moment(bending, k, m) - threshold(m, edge)
+
+        # outside edge ± ΔM/2 the threshold is 0 or 1, where λ(M) only meets it at the branch ends
+        lo, hi = jnp.where(both, pure_h, 0.0), jnp.where(both, pure_l, 1.0)
+        a, b = jnp.clip(edge - 0.5 * drop, lo, hi), jnp.clip(edge + 0.5 * drop, lo, hi)
+        m = _bracketed_root(residual, a, b, _BAND_ITERATIONS)
+        m = jnp.where(threshold(pure_l, edge) <= 0.0, pure_l, m)  # smooth at its own moment: λ = 0
+        m = jnp.where(threshold(pure_h, edge) >= 1.0, pure_h, m)  # rippled at its own moment: λ = 1
+        m = jnp.where(both, m, pure_l)
+        return m, jnp.where(both, _fraction(bending, k, m), 0.0)
+
+    m_hi, lam_min = solve(m_big)
+    m_lo, lam_max = solve(m_m)
+    return lam_min, jnp.maximum(lam_max, lam_min), m_lo, jnp.maximum(m_hi, m_lo)
+
+
+def _decreasing_root(residual, m, a, b, iterations):
+    """Root of the elementwise decreasing ``residual`` in [a, b] from ``m``: safeguarded Newton on
+    all cells at once (a Newton step where it stays inside the bracket, else bisection); a root at a
+    bracket end is returned exactly. Own loop, not optimistix: vmapping optx.root_find(Bisection)
+    over the cells measured 212 µs per update (12 elements, 48 cells) and a ~7 s compilation,
+    against ~100 µs and ~2 s here (under load)."""
+
+    def iterate(_, state):
+        m, a, b = state
+        r, dr = jax.jvp(residual, (m,), (jnp.ones_like(m),))
+        a, b = jnp.where(r > 0, m, a), jnp.where(r > 0, b, m)
+        newton = m - r / dr
+        return jnp.where((newton > a) & (newton < b), newton, 0.5 * (a + b)), a, b
+
+    m, a, b = jax.lax.fori_loop(0, iterations, iterate, (m, a, b))
+    r_a, r_b = residual(a), residual(b)
+    return jnp.where(r_b >= 0, b, jnp.where(r_a <= 0, a, m))
+
+
+def _bracketed_root(residual, a, b, iterations):
+    """Root of the elementwise decreasing ``residual`` in [a, b] by the Illinois method (regula falsi
+    that halves the weight of an end kept twice): superlinear without derivatives, and never leaves
+    the bracket. Measured on the band (``_band``, 20-walled law, ΔM = 0…400 aJ): λ to round-off in 8
+    iterations, where safeguarded Newton from M_M kept bisecting (λ still 2e-2 off after 12)."""
+    fa, fb = residual(a), residual(b)
+
+    def iterate(_, state):
+        a, b, fa, fb, side = state
+        c = jnp.where(fa != fb, (a * fb - b * fa) / (fb - fa), 0.5 * (a + b))
+        c = jnp.where((c > a) & (c < b), c, 0.5 * (a + b))
+        fc = residual(c)
+        right = fc < 0  # the root is left of c: c replaces b
+        fa = jnp.where(right & (side == 1), 0.5 * fa, fa)
+        fb = jnp.where(~right & (side == -1), 0.5 * fb, fb)
+        a, fa = jnp.where(right, a, c), jnp.where(right, fa, fc)
+        b, fb = jnp.where(right, c, b), jnp.where(right, fc, fb)
+        return a, b, fa, fb, jnp.where(right, 1, -1)
+
+    a, b, fa, fb, _ = jax.lax.fori_loop(0, iterations, iterate, (a, b, fa, fb, jnp.zeros(jnp.shape(a), int)))
+    return jnp.where(jnp.abs(fa) < jnp.abs(fb), a, b)
 
 
 def _fraction(bending, k, m):
@@ -106,13 +207,12 @@ def update_phase(beam, kinetics: PhaseKinetics, curvature, fraction, dt) -> tupl
     bending = beam.bending
     ell = cell_lengths(beam)
     k = jnp.abs(curvature)
-    lo, hi, forced_smooth, forced_rippled = _band(bending, k)
-    lam_lo, lam_hi = _fraction(bending, k, hi), _fraction(bending, k, lo)
-    confined = jnp.clip(fraction, lam_lo, lam_hi)  # step 1: well destruction
+    drop = moment_drop(beam, mixture_moment(bending, k, fraction))
+    lam_lo, lam_hi, lo, hi = _band(bending, k, drop)
+    new = jnp.clip(fraction, lam_lo, lam_hi)  # step 1: well destruction
     if not isinstance(kinetics.law, AbstractRateIndependentLaw):
         moving = _kinetic_step(beam, kinetics, k, fraction, lo, hi, ell, dt)
-        confined = jnp.where(jnp.isnan(moving), confined, moving)
-    new = jnp.where(forced_smooth, 0.0, jnp.where(forced_rippled, 1.0, confined))
+        new = jnp.where(jnp.isnan(moving), new, moving)
     released = jnp.sum(ell * (mixture_energy(bending, curvature, fraction) - mixture_energy(bending, curvature, new)))
     return new, released
 
@@ -142,24 +242,11 @@ def _kinetic_step(beam, kinetics, k, fraction, lo, hi, ell, dt):
         return fraction_at_moment(bending, k, m) - fraction - dt * gated(m) / ell
 
     # Start from the well-destruction state M_c; the law moves λ up (v > 0: root in [lo, M_c]) or down
-    # (v < 0: [M_c, hi]); where v(M_c) = 0 the cell stays at M_c. Safeguarded Newton on all cells at
-    # once (a Newton step where it stays inside the bracket, else bisection). Own loop, not
-    # optimistix: vmapping optx.root_find(Bisection) over the cells measured 212 µs per update
-    # (12 elements, 48 cells) and a ~7 s compilation, against ~100 µs and ~2 s here (under load).
+    # (v < 0: [M_c, hi]); where v(M_c) = 0 the cell stays at M_c.
     m_c = jnp.clip(moment, lo, hi)
     v_c = gated(m_c)
     a, b = jnp.where(v_c > 0, lo, m_c), jnp.where(v_c > 0, m_c, hi)
-
-    def iterate(_, state):
-        m, a, b = state
-        r, dr = jax.jvp(residual, (m,), (jnp.ones_like(m),))
-        a, b = jnp.where(r > 0, m, a), jnp.where(r > 0, b, m)
-        newton = m - r / dr
-        return jnp.where((newton > a) & (newton < b), newton, 0.5 * (a + b)), a, b
-
-    m, a, b = jax.lax.fori_loop(0, _NEWTON_ITERATIONS, iterate, (m_c, a, b))
-    r_a, r_b = residual(a), residual(b)
-    m = jnp.where(r_b >= 0, b, jnp.where(r_a <= 0, a, m))  # roots at the bracket ends
+    m = _decreasing_root(residual, m_c, a, b, _NEWTON_ITERATIONS)
     # NaN marks the cells the law does not move: well destruction only
     return jnp.where(v_c != 0, _fraction(bending, k, m), jnp.nan)
 
@@ -167,24 +254,42 @@ def _kinetic_step(beam, kinetics, k, fraction, lo, hi, ell, dt):
 def boundaries(fraction: np.ndarray, element_length: float, max_boundaries: int = 8) -> np.ndarray:
     """Phase-boundary positions (nm of reference arc length) from the cell fractions of one state.
 
-    The fractions (elements, gauss) are read as a sharp profile: a partly rippled cell holds one
-    boundary, its rippled part on the side of its more rippled neighbour; two adjacent cells, one
-    fully rippled and one fully smooth, share a boundary at their common edge. Returns
-    ``max_boundaries`` positions, NaN-padded, ascending.
+    The fractions (elements, gauss) are read as a sharp profile. A run of partly rippled cells (a
+    boundary smeared over one or two cells by the well-destruction band) holds one boundary, its
+    rippled length Σ λ ℓ_g on the side of the fully rippled neighbour (at a tube end with no
+    neighbour: from the end); between a fully rippled and a fully smooth neighbour on the same side
+    it holds an island, two boundaries centred on the run. Adjacent fully rippled and fully smooth
+    cells share a boundary at their common edge. Returns ``max_boundaries`` positions, NaN-padded,
+    ascending.
     """
     lam = np.asarray(fraction).reshape(-1)
     weights = np.tile(np.asarray(GAUSS_WEIGHTS), np.asarray(fraction).shape[0]) * element_length
     edges = np.concatenate([[0.0], np.cumsum(weights)])
+    state = np.where(lam >= 1 - 1e-9, 1, np.where(lam <= 1e-9, 0, -1))  # 1 H, 0 L, −1 partly
     out = []
-    full_h, full_l = lam >= 1 - 1e-9, lam <= 1e-9
-    for i, x in enumerate(lam):
-        if full_h[i] or full_l[i]:
-            if i + 1 < lam.size and ((full_h[i] and full_l[i + 1]) or (full_l[i] and full_h[i + 1])):
+    i, n = 0, lam.size
+    while i < n:
+        if state[i] != -1:
+            if i + 1 < n and state[i + 1] != -1 and state[i + 1] != state[i]:
                 out.append(edges[i + 1])
+            i += 1
             continue
-        left = lam[i - 1] if i > 0 else 0.0
-        right = lam[i + 1] if i + 1 < lam.size else 0.0
-        width = weights[i] * x
-        out.append(edges[i] + width if left >= right else edges[i + 1] - width)
+        j = i
+        while j + 1 < n and state[j + 1] == -1:
+            j += 1
+        left = state[i - 1] if i > 0 else None
+        right = state[j + 1] if j + 1 < n else None
+        rippled = float(np.sum(lam[i : j + 1] * weights[i : j + 1]))
+        smooth = float(np.sum(weights[i : j + 1])) - rippled
+        centre = 0.5 * (edges[i] + edges[j + 1])
+        if left == 1 and right == 1:  # a smooth island
+            out += [centre - 0.5 * smooth, centre + 0.5 * smooth]
+        elif left == 0 and right == 0:  # a rippled island
+            out += [centre - 0.5 * rippled, centre + 0.5 * rippled]
+        elif left == 1 or (left is None and right != 1):
+            out.append(edges[i] + rippled)
+        else:
+            out.append(edges[j + 1] - rippled)
+        i = j + 1
     out = sorted(out)[:max_boundaries]
     return np.asarray(out + [np.nan] * (max_boundaries - len(out)))
