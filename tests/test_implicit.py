@@ -9,6 +9,7 @@ three loads — unused ones at zero stiffness/magnitude — and the same save gr
 # ruff: noqa: I001  (dynelastica first: it enables float64)
 import dynelastica  # noqa: F401  (first: enables float64)
 
+import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -173,6 +174,21 @@ def test_energy_audit_with_damping_and_load():
     system = _cantilever(force=(0.0, 30.0, 0.0), duration=10_000.0, damping=2e-3)
     _, out = _run(system, initial_state(system, mode_state(system.beam, 1, 5.0)), 10_000.0, 100)
     assert _audit(out)[0] <= 1e-6
+
+
+def test_failed_newton_step_is_retried_in_substeps():
+    """At 26 steps per period through the transformation (30 nN ramp + 5 nm), Newton fails to converge
+    in one step at ~6.3e3 ps (measured; it cycles where a Gauss point sits at a plateau end). With the
+    default substep retry (4, then 16 substeps) the run completes and its energy audit still closes."""
+    system = _cantilever(force=(0.0, 30.0, 0.0), duration=10_000.0, damping=2e-3)
+    y0 = initial_state(system, mode_state(system.beam, 1, 5.0))
+    kwargs = dict(dt=25.0, save_times=np.linspace(0.0, 10_000.0, SAVES), progress=False, outputs=_probe)
+    stopped = simulate(system, y0, 10_000.0, solver=ImplicitMidpoint(substep_levels=0), **kwargs)
+    assert stopped.result == diffrax.RESULTS.nonlinear_max_steps_reached and float(stopped.final_time) < 10_000.0
+    run = simulate(system, y0, 10_000.0, solver=ImplicitMidpoint(), **kwargs)
+    assert run.result == diffrax.RESULTS.successful and run.time.shape == (SAVES,)
+    closure, _ = _audit({k: np.asarray(v) for k, v in run.outputs.items()})
+    assert closure <= 1e-6  # measured 2.5e-11
 
 
 # --- (4) energetic law past the Maxwell moment -----------------------------------------------------------

@@ -155,12 +155,14 @@ class ImplicitMidpoint(AbstractMechanicalSolver):
             ``rtol`` × the displacement scale max|q1 − q_rest| (same weights) + ``atol``, or when the
             contraction-rate estimate θ/(1 − θ)·|update| of the remaining error is.
         atol: absolute part of that test, nm.
-        max_iterations: Newton iterations per step; beyond, the step fails with
+        max_iterations: Newton iterations per step (per substep); beyond, the step fails with
             ``RESULTS.nonlinear_max_steps_reached`` (``nonlinear_divergence`` if non-finite), the run
             stops cleanly there and the state returned for it is the last converged one.
         exact_newton: rebuild J at every iteration (default: measured the more robust on the stiff
             penalty and plateau runs); else reuse it while Newton contracts faster than
             ``refresh_rate`` with full steps.
+        substep_levels: a step whose Newton iteration fails is retried as 4, 16, … substeps, up to
+            4**substep_levels (default 2: 16); 0 stops the run at the first failed step.
         energy_conserving: Gonzalez's discrete gradient (default) instead of F_int(q_mid).
         linear_solver: ``"thomas"`` (block-Thomas ``lax.scan``, default: compiles ~2 s faster) or
             ``"cyclic"`` (block cyclic reduction, faster per step for N ≳ 32); both O(N).
@@ -171,6 +173,7 @@ class ImplicitMidpoint(AbstractMechanicalSolver):
     max_iterations: int = eqx.field(static=True, default=30)
     exact_newton: bool = eqx.field(static=True, default=True)
     refresh_rate: float = 0.25
+    substep_levels: int = eqx.field(static=True, default=2)
     energy_conserving: bool = eqx.field(static=True, default=True)
     linear_solver: str = eqx.field(static=True, default="thomas")
 
@@ -184,124 +187,157 @@ class ImplicitMidpoint(AbstractMechanicalSolver):
     def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
         system = system_of(terms)
         layout = _Layout(system.beam)
-        h = t1 - t0
-        t_mid, c = t0 + 0.5 * h, 2.0 / h + system.damping
         mass, weight = layout.mass(), jnp.asarray(layout.weight)[None, :]
-        q0, p0, ((v_last, v_before), iterations) = y0.q, y0.p, solver_state
+        ((v_last, v_before), iterations) = solver_state
         rest = system.beam.rest()
-
         phase0 = y0.phase  # held fixed through the mechanical step, updated after it
-        u0 = system.elastic_energy(q0, phase0)
         row_weight = weight  # residual rows: nN on positions, aJ on slopes → divide slopes by h_e
 
-        def evaluate(q1) -> _Residual:
-            """R(q1) and the pieces of its Jacobian beyond J_mid (fixed DOFs: rows 0)."""
+        def attempt(q0, p0, v_before, t0, h):
+            """One implicit-midpoint step of size h from (q0, p0): (q1, p1, work, damping, converged,
+            diverged, Newton iterations)."""
+            t_mid, c = t0 + 0.5 * h, 2.0 / h + system.damping
+            u0 = system.elastic_energy(q0, phase0)
 
-            def gonzalez(q1):
-                # e = U(q1) − U(q0) + F_int(q_mid)·Δ, the midpoint rule's energy defect; g = e/(ΔᵀMΔ)
-                q_mid, dq = 0.5 * (q0 + q1), q1 - q0
-                internal = system.internal_force(q_mid, phase0)
-                m_dq = layout.free(mass.matvec(layout.nodal(dq)))
-                norm2 = m_dq @ dq
-                g = (system.elastic_energy(q1, phase0) - u0 + internal @ dq) / jnp.where(norm2 > 0, norm2, 1.0)
-                return jnp.where(norm2 > 0, g, 0.0) if self.energy_conserving else 0.0 * g, (internal, m_dq)
+            def evaluate(q1) -> _Residual:
+                """R(q1) and the pieces of its Jacobian beyond J_mid (fixed DOFs: rows 0)."""
 
-            if self.energy_conserving:
-                (g, (internal, m_dq)), dg = jax.value_and_grad(gonzalez, has_aux=True)(q1)
-            else:
-                (g, (internal, m_dq)), dg = gonzalez(q1), jnp.zeros_like(q1)
-            external = system.external_force(t_mid, 0.5 * (q0 + q1))
-            # F̄_int = F_int(q_mid) − g MΔ: Gonzalez's discrete gradient in the mass metric (F̄·Δ = U0 − U1)
-            forces = 2.0 * p0 + h * (internal - g * m_dq + external)
-            r = layout.nodal(c * m_dq - forces) * layout.mask
-            floor = 64.0 * jnp.finfo(float).eps * jnp.max(jnp.abs(layout.nodal(forces) / row_weight))
-            return _Residual(r=r, external=external, g=g, u=layout.nodal(h * m_dq) * layout.mask,
-                             v=layout.nodal(dg) * layout.mask,
-                             merit=0.5 * jnp.sum((r / row_weight) ** 2), floor=r.size * floor**2)
+                def gonzalez(q1):
+                    # e = U(q1) − U(q0) + F_int(q_mid)·Δ, the midpoint rule's energy defect; g = e/(ΔᵀMΔ)
+                    q_mid, dq = 0.5 * (q0 + q1), q1 - q0
+                    internal = system.internal_force(q_mid, phase0)
+                    m_dq = layout.free(mass.matvec(layout.nodal(dq)))
+                    norm2 = m_dq @ dq
+                    g = (system.elastic_energy(q1, phase0) - u0 + internal @ dq) / jnp.where(norm2 > 0, norm2, 1.0)
+                    return jnp.where(norm2 > 0, g, 0.0) if self.energy_conserving else 0.0 * g, (internal, m_dq)
 
-        def factorise(q1, res: _Residual):
-            q_mid = 0.5 * (q0 + q1)
-            jacobian = layout.tangent(q_mid, c + h * res.g, h, phase0)  # h g M inside the modulus (tangent)
-            if system.loads:  # static: a system without loads skips the 12 force evaluations
-                jacobian = jacobian + (-0.5 * h) * layout.load_jacobian(system, t_mid, q_mid, res.external)
-            return FACTORISATIONS[self.linear_solver](layout.constrain(jacobian))
+                if self.energy_conserving:
+                    (g, (internal, m_dq)), dg = jax.value_and_grad(gonzalez, has_aux=True)(q1)
+                else:
+                    (g, (internal, m_dq)), dg = gonzalez(q1), jnp.zeros_like(q1)
+                external = system.external_force(t_mid, 0.5 * (q0 + q1))
+                # F̄_int = F_int(q_mid) − g MΔ: Gonzalez's discrete gradient in the mass metric (F̄·Δ = U0 − U1)
+                forces = 2.0 * p0 + h * (internal - g * m_dq + external)
+                r = layout.nodal(c * m_dq - forces) * layout.mask
+                floor = 64.0 * jnp.finfo(float).eps * jnp.max(jnp.abs(layout.nodal(forces) / row_weight))
+                return _Residual(r=r, external=external, g=g, u=layout.nodal(h * m_dq) * layout.mask,
+                                 v=layout.nodal(dg) * layout.mask,
+                                 merit=0.5 * jnp.sum((r / row_weight) ** 2), floor=r.size * floor**2)
 
-        def direction(factors, res: _Residual):
-            # J = J_mid + h g M + u vᵀ (u = h MΔ, v = ∂g/∂q1): the rank-one part by Sherman–Morrison
-            y = factors.solve(res.r)
-            if self.energy_conserving:
-                z = factors.solve(res.u)
-                denominator = 1.0 + jnp.sum(res.v * z)
-                y = y - z * jnp.where(jnp.abs(denominator) > 1e-12, jnp.sum(res.v * y) / denominator, 0.0)
-            return -y
+            def factorise(q1, res: _Residual):
+                q_mid = 0.5 * (q0 + q1)
+                jacobian = layout.tangent(q_mid, c + h * res.g, h, phase0)  # h g M inside the modulus (tangent)
+                if system.loads:  # static: a system without loads skips the 12 force evaluations
+                    jacobian = jacobian + (-0.5 * h) * layout.load_jacobian(system, t_mid, q_mid, res.external)
+                return FACTORISATIONS[self.linear_solver](layout.constrain(jacobian))
 
-        def line_search(q1, delta, res: _Residual):
-            # Armijo backtracking on ½|R|² (slope rows in nN): stops the overshoot when Gauss points
-            # cross a kink of the relaxed law (measured: full Newton steps diverge on the Maxwell
-            # plateau, where w'' = 0, in the quasi-static test). The accepted trial's residual is the
-            # next iteration's, so a full step costs one evaluation.
-            step = layout.free(delta)
+            def direction(factors, res: _Residual):
+                # J = J_mid + h g M + u vᵀ (u = h MΔ, v = ∂g/∂q1): the rank-one part by Sherman–Morrison
+                y = factors.solve(res.r)
+                if self.energy_conserving:
+                    z = factors.solve(res.u)
+                    denominator = 1.0 + jnp.sum(res.v * z)
+                    y = y - z * jnp.where(jnp.abs(denominator) > 1e-12, jnp.sum(res.v * y) / denominator, 0.0)
+                return -y
 
-            def shrink(state):
-                alpha = 0.5 * state[0]
-                return alpha, evaluate(q1 + alpha * step)
+            def line_search(q1, delta, res: _Residual):
+                # Armijo backtracking on ½|R|² (slope rows in nN): stops the overshoot when Gauss points
+                # cross a kink of the relaxed law (measured: full Newton steps diverge on the Maxwell
+                # plateau, where w'' = 0, in the quasi-static test). The accepted trial's residual is the
+                # next iteration's, so a full step costs one evaluation.
+                step = layout.free(delta)
 
-            def too_long(state):
-                alpha, trial = state
-                decrease = trial.merit <= (1.0 - 2e-4 * alpha) * res.merit + trial.floor
-                return (alpha > 1.0) | ((alpha > 1e-3) & ~decrease)
+                def shrink(state):
+                    alpha = 0.5 * state[0]
+                    return alpha, evaluate(q1 + alpha * step)
 
-            first = jax.tree_util.tree_map(jnp.zeros_like, res)
-            first = eqx.tree_at(lambda x: x.merit, first, jnp.array(jnp.inf))
-            return jax.lax.while_loop(too_long, shrink, (jnp.array(2.0), first))
+                def too_long(state):
+                    alpha, trial = state
+                    decrease = trial.merit <= (1.0 - 2e-4 * alpha) * res.merit + trial.floor
+                    return (alpha > 1.0) | ((alpha > 1e-3) & ~decrease)
 
-        def body(carry):
-            q1, res, k, previous, _, _, factors, stale = carry
-            if self.exact_newton:
-                factors = factorise(q1, res)
-            else:  # reuse the step's Jacobian while Newton contracts fast with full steps
-                factors = jax.lax.cond(stale, factorise, lambda *_: factors, q1, res)
-            delta = direction(factors, res)
-            alpha, res = line_search(q1, delta, res)
-            q1 = q1 + alpha * layout.free(delta)
-            norm = alpha * jnp.max(jnp.abs(delta * weight))
-            tol = self.rtol * jnp.max(jnp.abs(layout.nodal(q1 - rest) * weight)) + self.atol
-            rate = norm / previous
-            full = (alpha == 1.0) & (k > 0) & (rate < 1.0)
-            small = (norm <= tol) | (full & (rate / (1.0 - rate) * norm <= tol))
-            stale = (alpha < 1.0) | (rate > self.refresh_rate)
-            return q1, res, k + 1, norm, small, ~jnp.isfinite(norm), factors, stale
+                first = jax.tree_util.tree_map(jnp.zeros_like, res)
+                first = eqx.tree_at(lambda x: x.merit, first, jnp.array(jnp.inf))
+                return jax.lax.while_loop(too_long, shrink, (jnp.array(2.0), first))
 
-        def cond(carry):
-            _, _, k, _, small, bad, *_ = carry
-            return (k < self.max_iterations) & ~small & ~bad
+            def body(carry):
+                q1, res, k, previous, _, _, factors, stale = carry
+                if self.exact_newton:
+                    factors = factorise(q1, res)
+                else:  # reuse the step's Jacobian while Newton contracts fast with full steps
+                    factors = jax.lax.cond(stale, factorise, lambda *_: factors, q1, res)
+                delta = direction(factors, res)
+                alpha, res = line_search(q1, delta, res)
+                q1 = q1 + alpha * layout.free(delta)
+                norm = alpha * jnp.max(jnp.abs(delta * weight))
+                tol = self.rtol * jnp.max(jnp.abs(layout.nodal(q1 - rest) * weight)) + self.atol
+                rate = norm / previous
+                full = (alpha == 1.0) & (k > 0) & (rate < 1.0)
+                small = (norm <= tol) | (full & (rate / (1.0 - rate) * norm <= tol))
+                stale = (alpha < 1.0) | (rate > self.refresh_rate)
+                return q1, res, k + 1, norm, small, ~jnp.isfinite(norm), factors, stale
 
-        # Predictor q0 + Δ of the step before last: the undamped stiff (axial) modes, at ω h ≫ 1, turn
-        # by nearly π a step, so their part of Δ alternates in sign and Δ_{n−2} predicts it, where
-        # q0 + h M⁻¹p0 multiplied it by ~ω h (measured, energetic law 22.5 nm, L = 150 nm, 200
-        # steps/period: 8.9 → 4.7 Newton iterations/step and no failed step in 10 periods).
-        predictor = q0 + h * v_before
-        first = evaluate(predictor)
-        # The first iteration factorises (stale = True): one copy of the Jacobian code in the graph.
-        factors = jax.eval_shape(factorise, predictor, first)
-        factors = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), factors)
+            def cond(carry):
+                _, _, k, _, small, bad, *_ = carry
+                return (k < self.max_iterations) & ~small & ~bad
+
+            # Predictor q0 + Δ of the step before last: the undamped stiff (axial) modes, at ω h ≫ 1, turn
+            # by nearly π a step, so their part of Δ alternates in sign and Δ_{n−2} predicts it, where
+            # q0 + h M⁻¹p0 multiplied it by ~ω h (measured, energetic law 22.5 nm, L = 150 nm, 200
+            # steps/period: 8.9 → 4.7 Newton iterations/step and no failed step in 10 periods).
+            predictor = q0 + h * v_before
+            first = evaluate(predictor)
+            # The first iteration factorises (stale = True): one copy of the Jacobian code in the graph.
+            factors = jax.eval_shape(factorise, predictor, first)
+            factors = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), factors)
+            false = jnp.array(False)
+            init = (predictor, first, jnp.array(0), jnp.array(jnp.inf), false, false, factors, jnp.array(True))
+            q1, res, count, _, converged, bad, _, _ = jax.lax.while_loop(cond, body, init)
+            dq = q1 - q0
+            p_mid = layout.free(mass.matvec(layout.nodal(dq))) / h
+            return (q1, 2.0 * p_mid - p0, res.external @ dq,  # F_ext(t_mid, q_mid) of the last line search
+                    system.damping * (p_mid @ dq), converged, bad, count)
+
+        # A step whose Newton iteration fails (or diverges) is retried as 4, then 16 substeps (one
+        # compiled attempt, in loops; level 0 is the step itself). Why: with the energetic law Newton can cycle when a Gauss point sits at
+        # an end of the Maxwell plateau, where w'' jumps (measured: the 24-element cantilever cycle,
+        # 3.2e5 ps, stopped at t = 2.28e5 ps with max_iterations 30 or 100 and rtol 1e-8 or 1e-10).
+        h_full = t1 - t0
+        q0, p0 = y0.q, y0.p
+        zero = jnp.zeros((), dtype=q0.dtype)
+
+        def level(carry):
+            k, *_ = carry
+            n = 4**k
+            h = h_full / n
+
+            def sub(i, state):
+                q, p, vb, work, damped, ok, bad, count = state
+                q1, p1, dw, dd, c1, b1, n1 = attempt(q, p, vb, t0 + i * h, h)
+                good = c1 & ~b1 & ok
+                return (jnp.where(good, q1, q), jnp.where(good, p1, p), jnp.where(good, (q1 - q) / h, vb),
+                        work + jnp.where(good, dw, 0.0), damped + jnp.where(good, dd, 0.0), good,
+                        bad | b1, count + n1)
+
+            start = (q0, p0, v_before, zero, zero, jnp.array(True), jnp.array(False), carry[-1])
+            out = jax.lax.fori_loop(0, n, sub, start)
+            return (k + 1, *out)
+
+        def again(carry):
+            k, *_, ok, _, _ = carry
+            return (k <= self.substep_levels) & ~ok
+
         false = jnp.array(False)
-        init = (predictor, first, jnp.array(0), jnp.array(jnp.inf), false, false, factors, jnp.array(True))
-        q1, res, count, _, converged, bad, _, _ = jax.lax.while_loop(cond, body, init)
-        external = res.external
-
+        init = (jnp.array(0), q0, p0, v_before, zero, zero, false, false, jnp.array(0))
+        _, q1, p1, _, work, damped, ok, bad, count = jax.lax.while_loop(again, level, init)
         dq = q1 - q0
-        p_mid = layout.free(mass.matvec(layout.nodal(dq))) / h
-        phase1, released = system.update_phase(q1, phase0, h)  # exact: U(q1, λ0) − U(q1, λ1)
-        y1 = State(q=q1, p=2.0 * p_mid - p0,
-                   work=y0.work + external @ dq,  # F_ext(t_mid, q_mid) from the last line search
-                   dissipated=y0.dissipated + system.damping * (p_mid @ dq), phase=phase1,
+        phase1, released = system.update_phase(q1, phase0, h_full)  # exact: U(q1, λ0) − U(q1, λ1)
+        y1 = State(q=q1, p=p1, work=y0.work + work, dissipated=y0.dissipated + damped, phase=phase1,
                    phase_dissipated=None if phase0 is None else y0.phase_dissipated + released)
-        ok = converged & ~bad
         result = diffrax.RESULTS.where(
             ok, diffrax.RESULTS.successful,
             diffrax.RESULTS.where(bad, diffrax.RESULTS.nonlinear_divergence,
                                   diffrax.RESULTS.nonlinear_max_steps_reached))
         y1 = jax.tree_util.tree_map(lambda new, old: jnp.where(ok, new, old), y1, y0)
-        velocities = (jnp.where(ok, dq / h, v_last), jnp.where(ok, v_last, v_before))
+        velocities = (jnp.where(ok, dq / h_full, v_last), jnp.where(ok, v_last, v_before))
         return y1, None, dict(y0=y0, y1=y1), (velocities, iterations + count), result
