@@ -9,7 +9,11 @@ convergence (slope of log error against log loading rate) and writes a figure.
 Each scene's rows are also written to analysis/results/rate_limit_<scene>.json, and the figure is drawn
 from every such file (so scenes can be run separately, e.g. the slow three-point one).
 
-Usage: python analysis/rate_limit.py [SCENES] [--durations 1e4 4e4 1.6e5] [--out docs/figures/rate_limit.png]
+The error is the largest deviation over the path points, so it is only as good as their spacing: a
+short force transient between two points is missed. ``--points N`` resamples every path segment at N
+points (the vertices are unchanged) to measure it densely (docs/benchmarks.md used 100).
+
+Usage: python analysis/rate_limit.py [SCENES] [--durations 1e4 4e4 1.6e5] [--points N] [--out docs/figures/rate_limit.png]
 """
 
 from __future__ import annotations
@@ -24,8 +28,16 @@ import numpy as np
 
 import dynelastica as d
 from dynelastica._dynamics.scene import run_dynamic
+from dynelastica._static.path import LoadPath
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def _vertices(values: np.ndarray) -> np.ndarray:
+    """The polyline's vertices: the ends and every point where the increment changes."""
+    step = np.diff(values)
+    corner = ~np.isclose(step[1:], step[:-1], rtol=1e-9, atol=1e-12 * np.max(np.abs(values)))
+    return values[np.concatenate([[0], 1 + np.flatnonzero(corner), [values.size - 1]])]
 
 
 def errors(result) -> dict[str, float]:
@@ -54,6 +66,7 @@ def main() -> None:
         "scenes", nargs="*", default=sorted(str(p) for p in (ROOT / "runs").glob("rate_limit_*.toml"))
     )
     parser.add_argument("--durations", type=float, nargs="+", default=[1e4, 4e4, 1.6e5])
+    parser.add_argument("--points", type=int, default=None, help="path points per segment (default: the scene's)")
     parser.add_argument("--out", default=str(ROOT / "docs" / "figures" / "rate_limit.png"))
     parser.add_argument("--plot-only", action="store_true", help="draw the figure from analysis/results only")
     args = parser.parse_args()
@@ -66,11 +79,17 @@ def main() -> None:
     curves = {}
     for scene_file in args.scenes:
         base = d.load_scene(scene_file)
-        name = pathlib.Path(scene_file).stem
+        if args.points is not None:
+            vertices = _vertices(np.asarray(base.path.values))
+            base = dataclasses.replace(base, path=LoadPath.piecewise_linear(base.path.control, vertices, args.points))
+        name = pathlib.Path(scene_file).stem.removeprefix("rate_limit_")
         rows = []
         for duration in args.durations:
             spec = dataclasses.replace(base.dynamic, duration=duration, progress=False)
             result = run_dynamic(dataclasses.replace(base, dynamic=spec))
+            if result.status != "complete":  # a partial path would understate the error
+                print(f"| {name} | {duration:.3g} | {result.status} | | | | |", flush=True)
+                continue
             e = errors(result)
             peak = float(np.max(np.abs(base.path.values)))
             rate = 2 * peak / duration  # path units per ps (a cycle 0 → peak → 0)
