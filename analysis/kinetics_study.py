@@ -25,6 +25,7 @@ import time
 import numpy as np
 
 import dynelastica as d
+from dynelastica._beam.phase import boundaries
 from dynelastica._dynamics.scene import run_dynamic
 from dynelastica._io import energy_balance
 
@@ -78,6 +79,18 @@ def deviation(result):
             float(np.max(np.abs(path["rippled_length"] - np.asarray(static.rippled_length))) / 112.0))
 
 
+def boundary_error(result):
+    """|s_b − s_b static| at the peak load (nm): the dynamic boundary from the cell fractions
+    (dynelastica._beam.phase.boundaries; the rippled region is [0, s_b] at the clamp), the static one
+    its rippled length."""
+    peak = int(np.argmax(np.asarray(result.path["force"])))
+    t_peak = np.linspace(0.0, result.scene.dynamic.duration, len(result.path["force"]))[peak]
+    i = int(np.argmin(np.abs(np.asarray(result.trajectory.time) - t_peak)))
+    cells = np.asarray(result.trajectory.outputs["phase"][i])
+    s_b = boundaries(cells, result.element_length)[0]
+    return abs(float(s_b) - float(np.asarray(result.static.rippled_length)[peak]))
+
+
 def dissipation(result):
     return float(result.trajectory.outputs["phase_dissipated"][-1])
 
@@ -89,13 +102,45 @@ def audit(result):
     return float(np.max(np.abs(energy_balance(out))) / peak)
 
 
+def mesh(duration, eta=1.0):
+    """Section 4: frictional and viscous (η) cycles at ``duration`` on 6…48 elements, with fitted orders."""
+    print(f"\n## 4. Mesh refinement at {duration:.3g} ps (frictional, and viscous η = {eta:g})\n")
+    print("| elements | law | deflection error (of peak) | rippled length error (of ℓ) | boundary error at peak load (nm) | "
+          "dissipated (aJ) | of the frictional loop area | run (s) |")
+    print("|---|---|---|---|---|---|---|---|")
+    mesh_rows = []
+    for elements in (6, 12, 24, 48):
+        for law, extra in (("frictional", ""), ("viscous", f"[kinetics]\neta = {eta}\n")):
+            result, wall = run(law, duration, elements, 10, extra)
+            e = deviation(result)
+            static_area = float(BENDING.max_driving_force - BENDING.min_driving_force) * float(
+                np.max(result.static.rippled_length))
+            mesh_rows.append((elements, law, *e, dissipation(result), boundary_error(result)))
+            print(f"| {elements} | {law} | {e[0]:.3e} | {e[1]:.3e} | {mesh_rows[-1][-1]:.3f} | "
+                  f"{dissipation(result):.3f} | {dissipation(result) / static_area:.4f} | {wall:.1f} |", flush=True)
+    for law in ("frictional", "viscous"):
+        rows = [r for r in mesh_rows if r[1] == law]
+        el = np.log([r[0] for r in rows])
+        orders = [-np.polyfit(el, np.log(np.maximum([r[i] for r in rows], 1e-12)), 1)[0] for i in (2, 3, 5)]
+        print(f"\n{law}: fitted order in 1/elements: deflection {orders[0]:.2f}, rippled length {orders[1]:.2f}, "
+              f"boundary at peak load {orders[2]:.2f}")
+
+    return mesh_rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--elements", type=int, default=12)
     parser.add_argument("--quick", action="store_true", help="fewer durations")
+    parser.add_argument("--mesh-duration", type=float, default=None,
+                        help="duration of the mesh refinement (section 4; default: the longest duration)")
+    parser.add_argument("--only-mesh", action="store_true", help="section 4 only (no figure)")
     args = parser.parse_args()
     n = args.elements
     durations = [1e4, 4e4, 1.6e5] if args.quick else [1e4, 2e4, 4e4, 8e4, 1.6e5, 3.2e5]
+    if args.only_mesh:
+        mesh(args.mesh_duration or durations[-1])
+        return
     static_area = None
 
     print(f"## 1. Frictional cycle against the static frictional loop ({n} elements, implicit, dt = min(T₁/10, duration/400))\n")
@@ -141,18 +186,7 @@ def main() -> None:
         print(f"| {duration:.3g} | {80.0 / duration:.3g} | {dissipation(result):.3f} | "
               f"{dissipation(result) / static_area:.3f} |", flush=True)
 
-    print(f"\n## 4. Mesh refinement at {durations[-1]:.3g} ps (frictional, and viscous η = {eta:g})\n")
-    print("| elements | law | deflection error (of peak) | rippled length error (of ℓ) | dissipated (aJ) | "
-          "of the frictional loop area | warm (s) |")
-    print("|---|---|---|---|---|---|---|")
-    mesh_rows = []
-    for elements in (6, 12, 24, 48):
-        for law, extra in (("frictional", ""), ("viscous", f"[kinetics]\neta = {eta}\n")):
-            result, wall = run(law, durations[-1], elements, 10, extra)
-            e = deviation(result)
-            mesh_rows.append((elements, law, *e, dissipation(result)))
-            print(f"| {elements} | {law} | {e[0]:.3e} | {e[1]:.3e} | {dissipation(result):.3f} | "
-                  f"{dissipation(result) / static_area:.4f} | {wall:.1f} |", flush=True)
+    mesh_rows = mesh(args.mesh_duration or durations[-1])
 
     import matplotlib
 
@@ -187,8 +221,9 @@ def main() -> None:
         el = np.asarray([r[0] for r in rows], dtype=float)
         ax.loglog(el, [r[2] for r in rows], marker + "-", label=f"{law}: deflection / peak")
         ax.loglog(el, [r[3] for r in rows], marker + "--", label=f"{law}: rippled length / ℓ")
+        ax.loglog(el, [r[5] / 112.0 for r in rows], marker + ":", label=f"{law}: boundary at peak / ℓ")
     ax.set(xlabel="elements", ylabel="deviation from the static solution",
-           title=f"mesh refinement at {durations[-1]:.3g} ps")
+           title=f"mesh refinement at {args.mesh_duration or durations[-1]:.3g} ps")
     ax.legend(fontsize=7)
     for a in axes:
         a.grid(alpha=0.3, which="both")
