@@ -39,7 +39,7 @@ RELATIVE = {
     "harmonic": (0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2),
     "energetic": (0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2),
     "frictional": (0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2),
-    "viscous": (0.1, 0.2),  # reduced: 3.4 s per lane-period warm (40-walled), ~10x energetic
+    "viscous": (0.05, 0.1, 0.15, 0.2),  # fewer: 3.4 s per lane-period warm (40-walled), ~10x energetic
 }
 #: mode-1 periods per run (ring_down needs >= 3 upward crossings)
 PERIODS = {"harmonic": 4.0, "energetic": 5.0, "frictional": 5.0, "viscous": 6.0}
