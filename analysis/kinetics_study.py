@@ -128,6 +128,22 @@ def mesh(duration, eta=1.0):
     return mesh_rows
 
 
+def speed(elements=24, duration=3.2e5, repeats=3):
+    """The issue's speed target: a quasi-static frictional cycle within 1 % of the static loop, warm.
+    Prints the first call (compilation + run), the median warm run, steps and the errors."""
+    print(f"## Speed: frictional cycle, {elements} elements, {duration:.3g} ps (implicit, fixed steps)\n")
+    print("| first call (s) | warm, median of 3 (s) | compile ≈ first − warm (s) | steps | rejected | "
+          "µs/step | deflection error | rippled length error (of ℓ) | dissipated / loop area |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    result, first = run("frictional", duration, elements, 10)
+    warm = float(np.median([run("frictional", duration, elements, 10)[1] for _ in range(repeats)]))
+    steps = int(result.trajectory.steps)
+    e = deviation(result)
+    area = float(BENDING.max_driving_force - BENDING.min_driving_force) * float(np.max(result.static.rippled_length))
+    print(f"| {first:.1f} | {warm:.1f} | {first - warm:.1f} | {steps} | 0 (fixed steps) | {1e6 * warm / steps:.0f} | "
+          f"{e[0]:.3e} | {e[1]:.3e} | {dissipation(result) / area:.4f} |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--elements", type=int, default=12)
@@ -135,9 +151,14 @@ def main() -> None:
     parser.add_argument("--mesh-duration", type=float, default=None,
                         help="duration of the mesh refinement (section 4; default: the longest duration)")
     parser.add_argument("--only-mesh", action="store_true", help="section 4 only (no figure)")
+    parser.add_argument("--speed", action="store_true",
+                        help="only the speed check: the frictional cycle to 1 %% of static, first call and warm")
     args = parser.parse_args()
     n = args.elements
     durations = [1e4, 4e4, 1.6e5] if args.quick else [1e4, 2e4, 4e4, 8e4, 1.6e5, 3.2e5]
+    if args.speed:
+        speed()
+        return
     if args.only_mesh:
         mesh(args.mesh_duration or durations[-1])
         return

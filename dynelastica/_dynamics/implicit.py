@@ -160,7 +160,8 @@ class ImplicitMidpoint(AbstractMechanicalSolver):
             stops cleanly there and the state returned for it is the last converged one.
         exact_newton: rebuild J at every iteration (default: measured the more robust on the stiff
             penalty and plateau runs); else reuse it while Newton contracts faster than
-            ``refresh_rate`` with full steps.
+            ``refresh_rate`` with full steps (dynamic scenes with a phase state do: there the energy
+            at fixed λ has no plateau, and it was 1.3–1.7× faster with the same results).
         substep_levels: a step whose Newton iteration fails is retried as 4, 16, … substeps, up to
             4**substep_levels (default 2: 16); 0 stops the run at the first failed step.
         energy_conserving: Gonzalez's discrete gradient (default) instead of F_int(q_mid).

@@ -227,7 +227,11 @@ def run_dynamic(scene: Scene) -> DynamicResult:
     elif spec.solver == "implicit":
         from .implicit import ImplicitMidpoint
 
-        solver, controller = ImplicitMidpoint(), None
+        # With a phase state the energy at fixed λ is smooth (no Maxwell plateau): reusing the
+        # Jacobian while Newton contracts gave the same runs 1.3–1.7× faster (measured: frictional
+        # cantilever cycle, 24 el., 3.2e5 ps, 15.8 → 9.2 s warm; three-point frictional and viscous,
+        # 2e4 ps, 11.6 → 7.8 s and 13.9 → 9.9 s; forces and dissipation equal to 2e-6).
+        solver, controller = ImplicitMidpoint(exact_newton=system.kinetics is None), None
     else:
         solver = _SOLVERS[spec.solver]()
         controller = diffrax.PIDController(rtol=spec.rtol, atol=spec.atol)
