@@ -542,6 +542,19 @@ def _parse_drive(table: dict) -> DriveSpec:
         raise SceneError(
             "[drive] needs exactly one of sweep_rate (rad/ps per ps) and duration (ps, per sweep)"
         )
+    direction = _direction(table, "drive")
+    return DriveSpec(
+        force_amplitude=_number(table, "force_amplitude", "drive"),
+        frequency_range=(min(band), max(band)),
+        sweep_rate=_number(table, "sweep_rate", "drive"),
+        duration=_number(table, "duration", "drive"),
+        direction=direction,
+        points=_integer(table, "points", "drive", 200, 2),
+    )
+
+
+def _direction(table: dict, where: str) -> tuple[float, float]:
+    """``direction`` of a [drive] or [distributed_load] table: a non-zero pair (default transverse)."""
     direction = table.get("direction", [0.0, 1.0])
     if not (
         isinstance(direction, list)
@@ -549,15 +562,8 @@ def _parse_drive(table: dict) -> DriveSpec:
         and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in direction)
         and any(v != 0 for v in direction)
     ):
-        raise SceneError(f"drive.direction must be a non-zero list of two numbers; got {direction!r}")
-    return DriveSpec(
-        force_amplitude=_number(table, "force_amplitude", "drive"),
-        frequency_range=(min(band), max(band)),
-        sweep_rate=_number(table, "sweep_rate", "drive"),
-        duration=_number(table, "duration", "drive"),
-        direction=(float(direction[0]), float(direction[1])),
-        points=_integer(table, "points", "drive", 200, 2),
-    )
+        raise SceneError(f"{where}.direction must be a non-zero list of two numbers; got {direction!r}")
+    return float(direction[0]), float(direction[1])
 
 
 def _non_negative(table: dict, key: str, where: str) -> float:
@@ -569,16 +575,7 @@ def _non_negative(table: dict, key: str, where: str) -> float:
 
 def _parse_distributed(table: dict) -> DistributedLoadSpec:
     _unknown(table, _DISTRIBUTED_KEYS, "[distributed_load]")
-    direction = table.get("direction", [0.0, 1.0])
-    if not (
-        isinstance(direction, list)
-        and len(direction) == 2
-        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in direction)
-        and any(v != 0 for v in direction)
-    ):
-        raise SceneError(
-            f"distributed_load.direction must be a non-zero list of two numbers; got {direction!r}"
-        )
+    direction = _direction(table, "distributed_load")
     if ("magnitude" in table) == ("amplitude" in table or "offset" in table):
         raise SceneError(
             "[distributed_load] needs either magnitude = [vertices…] (nN/nm) or "
@@ -596,7 +593,7 @@ def _parse_distributed(table: dict) -> DistributedLoadSpec:
             )
         magnitude = tuple(float(v) for v in magnitude)
     return DistributedLoadSpec(
-        direction=(float(direction[0]), float(direction[1])),
+        direction=direction,
         magnitude=magnitude,
         amplitude=_number(table, "amplitude", "distributed_load", 0.0, positive=False),
         angular_frequency=_number(table, "angular_frequency", "distributed_load", 0.0, positive=False),

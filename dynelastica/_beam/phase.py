@@ -207,20 +207,20 @@ def update_phase(beam, kinetics: PhaseKinetics, curvature, fraction, dt) -> tupl
     bending = beam.bending
     ell = cell_lengths(beam)
     k = jnp.abs(curvature)
-    drop = moment_drop(beam, mixture_moment(bending, k, fraction))
-    lam_lo, lam_hi, lo, hi = _band(bending, k, drop)
+    moment = mixture_moment(bending, k, fraction)  # ≥ 0, as k = |κ|
+    lam_lo, lam_hi, lo, hi = _band(bending, k, moment_drop(beam, moment))
     new = jnp.clip(fraction, lam_lo, lam_hi)  # step 1: well destruction
     if not isinstance(kinetics.law, AbstractRateIndependentLaw):
-        moving = _kinetic_step(beam, kinetics, k, fraction, lo, hi, ell, dt)
+        moving = _kinetic_step(beam, kinetics, k, fraction, moment, lo, hi, ell, dt)
         new = jnp.where(jnp.isnan(moving), new, moving)
     released = jnp.sum(ell * (mixture_energy(bending, curvature, fraction) - mixture_energy(bending, curvature, new)))
     return new, released
 
 
-def _kinetic_step(beam, kinetics, k, fraction, lo, hi, ell, dt):
-    """Step 2 and 3 of the module docstring on the band [lo, hi] of moments."""
+def _kinetic_step(beam, kinetics, k, fraction, moment, lo, hi, ell, dt):
+    """Step 2 and 3 of the module docstring on the band [lo, hi] of moments (``moment``: the cells'
+    |M| before the update)."""
     bending, law = beam.bending, kinetics.law
-    moment = jnp.abs(mixture_moment(bending, k, fraction))
     force = extended_driving_force(bending, moment)
     f_retreat, f_advance = kinetics.nucleation.driving_forces(law, bending)
     partial = (fraction > _FULL) & (fraction < 1.0 - _FULL)
