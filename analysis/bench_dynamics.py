@@ -64,12 +64,17 @@ def ours(
     duration = PERIODS * period
     kwargs = dict(saves=int(PERIODS * 64) + 1, progress=False)
     if solver == "verlet":
-        kwargs["dt"] = stable_step(system, fraction) if steps_per_period is None else period / steps_per_period
+        kwargs["dt"] = (
+            stable_step(system, fraction) if steps_per_period is None else period / steps_per_period
+        )
     elif solver == "implicit":
         # saves on step times (between steps diffrax saves a linear interpolation)
         steps = int(round(PERIODS * steps_per_period))
-        kwargs.update(solver=ImplicitMidpoint(), dt=duration / steps,
-                      save_times=np.linspace(0.0, duration, steps + 1)[:: max(1, steps // 320)])
+        kwargs.update(
+            solver=ImplicitMidpoint(),
+            dt=duration / steps,
+            save_times=np.linspace(0.0, duration, steps + 1)[:: max(1, steps // 320)],
+        )
         kwargs.pop("saves")
     else:
         kwargs.update(
@@ -145,8 +150,10 @@ def steps_cost(repeats: int) -> None:
         beam = Beam.from_tube(TUBE, d.HarmonicBending.from_tube(TUBE), LENGTH, n)
         system = MechanicalSystem(beam)
         y0 = initial_state(system, mode_state(beam, 1, AMPLITUDE))
-        runs = {"verlet": (None, stable_step(system), 10000 if n <= 64 else 4000),
-                "implicit": (ImplicitMidpoint(), period / 100, 200)}
+        runs = {
+            "verlet": (None, stable_step(system), 10000 if n <= 64 else 4000),
+            "implicit": (ImplicitMidpoint(), period / 100, 200),
+        }
         for name, (solver, dt, steps) in runs.items():
             samples = []
             for k in range(repeats + 1):
@@ -164,8 +171,10 @@ def steps_cost(repeats: int) -> None:
         whole = np.polyfit(logn, np.log(c), 1)[0]
         tail = np.polyfit(logn[-3:], np.log(c[-3:]), 1)[0]
         head = np.polyfit(logn[:4], np.log(c[:4]), 1)[0]
-        print(f"{name}: fitted cost ∝ N^{whole:.2f} over N = {ns[0]}…{ns[-1]} "
-              f"(N^{head:.2f} over {ns[0]}…{ns[3]}, N^{tail:.2f} over {ns[-3]}…{ns[-1]})")
+        print(
+            f"{name}: fitted cost ∝ N^{whole:.2f} over N = {ns[0]}…{ns[-1]} "
+            f"(N^{head:.2f} over {ns[0]}…{ns[3]}, N^{tail:.2f} over {ns[-3]}…{ns[-1]})"
+        )
 
 
 def main() -> None:
@@ -186,7 +195,9 @@ def main() -> None:
         results[f"Verlet, 0.9 limit N={n}"] = r = ours(n, "verlet", args.repeats, fraction=0.9)
         print(row(f"dynelastica Verlet, {n} el., 0.9 × limit", r), flush=True)
     for n, spp in ((1, 25), (2, 50), (4, 100), (4, 400), (8, 400), (8, 1600)):
-        results[f"implicit midpoint N={n} {spp}"] = r = ours(n, "implicit", args.repeats, steps_per_period=spp)
+        results[f"implicit midpoint N={n} {spp}"] = r = ours(
+            n, "implicit", args.repeats, steps_per_period=spp
+        )
         print(row(f"dynelastica ImplicitMidpoint, {n} el., {spp} steps/period", r), flush=True)
     # tolerances: atol = rtol × 1e-3 nm applies to the axial DOFs too, whose small fast oscillation an
     # adaptive explicit solver then resolves: Dopri8 at rtol 1e-8 took ~0.008 ps steps (Verlet: 3 ps)
@@ -198,8 +209,10 @@ def main() -> None:
         for n in (19, 39, 79):
             peers[n] = r = pyelastica(n)
             print(row(f"PyElastica, {n} el., PositionVerlet", r), flush=True)
-        print("\n| PyElastica run | its error | its time (s) | fastest dynelastica run at least as accurate "
-              "| time ratio |")
+        print(
+            "\n| PyElastica run | its error | its time (s) | fastest dynelastica run at least as accurate "
+            "| time ratio |"
+        )
         print("|---|---|---|---|---|")
         for n, peer in peers.items():
             ok = [(name, r) for name, r in results.items() if r["error"] <= peer["error"]]

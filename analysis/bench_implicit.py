@@ -36,10 +36,18 @@ REPEATS = 5
 def _timed(system, solver, y0, dt, steps):
     @jax.jit
     def run(y0, dt):
-        sol = diffrax.diffeqsolve(MechanicalTerm(system), solver, 0.0, steps * dt, dt, y0,
-                                  saveat=diffrax.SaveAt(t1=True, solver_state=True),
-                                  stepsize_controller=diffrax.ConstantStepSize(), max_steps=steps + 2,
-                                  throw=False)
+        sol = diffrax.diffeqsolve(
+            MechanicalTerm(system),
+            solver,
+            0.0,
+            steps * dt,
+            dt,
+            y0,
+            saveat=diffrax.SaveAt(t1=True, solver_state=True),
+            stepsize_controller=diffrax.ConstantStepSize(),
+            max_steps=steps + 2,
+            throw=False,
+        )
         return sol.ys, sol.solver_state, sol.stats["num_steps"], sol.result
 
     out = jax.block_until_ready(run(y0, dt))  # compile + warm-up
@@ -56,11 +64,17 @@ def _timed(system, solver, y0, dt, steps):
 
 def main(elements=ELEMENTS) -> None:
     tube = Tube.from_preset("20-walled")
-    solvers = {"implicit (thomas)": ImplicitMidpoint(linear_solver="thomas"),
-               "implicit (cyclic)": ImplicitMidpoint(linear_solver="cyclic"), "verlet": VelocityVerlet()}
+    solvers = {
+        "implicit (thomas)": ImplicitMidpoint(linear_solver="thomas"),
+        "implicit (cyclic)": ImplicitMidpoint(linear_solver="cyclic"),
+        "verlet": VelocityVerlet(),
+    }
     costs = {name: [] for name in solvers}
-    print(f"{'N':>5} | " + " | ".join(f"{name + ' µs/step':>24}" for name in solvers)
-          + " | newton its/step | verlet dt, ps | implicit dt, ps")
+    print(
+        f"{'N':>5} | "
+        + " | ".join(f"{name + ' µs/step':>24}" for name in solvers)
+        + " | newton its/step | verlet dt, ps | implicit dt, ps"
+    )
     for n in elements:
         beam = Beam.from_tube(tube, HarmonicBending.from_tube(tube), 200.0, n)
         system = MechanicalSystem(beam)
@@ -74,11 +88,17 @@ def main(elements=ELEMENTS) -> None:
             costs[name].append(us)
             row.append(us)
             its = it if implicit else its
-        print(f"{n:>5} | " + " | ".join(f"{us:>24.1f}" for us in row)
-              + f" | {its:>15.2f} | {stable_step(system):>13.4f} | {period / 100:>15.2f}", flush=True)
+        print(
+            f"{n:>5} | "
+            + " | ".join(f"{us:>24.1f}" for us in row)
+            + f" | {its:>15.2f} | {stable_step(system):>13.4f} | {period / 100:>15.2f}",
+            flush=True,
+        )
     logn = np.log(np.asarray(elements, dtype=float))
-    print("fitted exponent p (cost ∝ N^p): "
-          + ", ".join(f"{name} {np.polyfit(logn, np.log(c), 1)[0]:.2f}" for name, c in costs.items()))
+    print(
+        "fitted exponent p (cost ∝ N^p): "
+        + ", ".join(f"{name} {np.polyfit(logn, np.log(c), 1)[0]:.2f}" for name, c in costs.items())
+    )
 
 
 if __name__ == "__main__":

@@ -52,7 +52,9 @@ HARMONIC_FORCE = 1e-4  # nN/nm
 
 
 def system_for(law: str):
-    bending = HarmonicBending.from_tube(TUBE) if law == "harmonic" else PhaseTransformingBending.from_tube(TUBE)
+    bending = (
+        HarmonicBending.from_tube(TUBE) if law == "harmonic" else PhaseTransformingBending.from_tube(TUBE)
+    )
     beam = Beam.from_tube(TUBE, bending, LENGTH, ELEMENTS, relaxed=law != "harmonic")
     omega = float(transverse_modes(beam, count=1)[0][0])
     system = MechanicalSystem(beam, (), 2 * ZETA * omega)
@@ -64,7 +66,9 @@ def linear_peak(system: MechanicalSystem, force: float, omega1: float) -> tuple[
     beam = system.beam
     k = np.asarray(jax.jit(jax.hessian(beam.elastic_energy))(beam.rest()))
     m = np.asarray(beam.mass_matrix())
-    f = force * np.asarray(DistributedForce((0.0, 1.0), Constant(1.0)).generalised_force(beam, 0.0, beam.rest()))
+    f = force * np.asarray(
+        DistributedForce((0.0, 1.0), Constant(1.0)).generalised_force(beam, 0.0, beam.rest())
+    )
     tip = int(np.flatnonzero(np.asarray(beam.free) == 4 * beam.mesh.elements + 1)[0])
     gamma = float(system.damping)
 
@@ -81,8 +85,15 @@ def linear_peak(system: MechanicalSystem, force: float, omega1: float) -> tuple[
 
 
 def run(system, y0, omega1, force, span, epsilon, **kw):
-    return driven_sweep(system, y0, force_amplitude=force, frequency_range=(omega1 * span[0], omega1 * span[1]),
-                        sweep_rate=epsilon * (ZETA * omega1) ** 2, progress=False, **kw)
+    return driven_sweep(
+        system,
+        y0,
+        force_amplitude=force,
+        frequency_range=(omega1 * span[0], omega1 * span[1]),
+        sweep_rate=epsilon * (ZETA * omega1) ** 2,
+        progress=False,
+        **kw,
+    )
 
 
 def harmonic_table(epsilons) -> None:
@@ -91,12 +102,16 @@ def harmonic_table(epsilons) -> None:
     w_lin, a_lin = linear_peak(system, HARMONIC_FORCE, w1)
     static = HARMONIC_FORCE * LENGTH**4 / (8 * float(system.beam.bending.branch_moment(1.0)))
     q = 1 / (2 * ZETA)
-    print(f"ω_1 = {w1:.6e} rad/ps, ζ = {ZETA}, ω_1√(1−2ζ²) = {wd:.6e}; exact linear steady-state peak: "
-          f"ω = {w_lin:.6e} ({w_lin / wd - 1:+.1e} of ω_1√(1−2ζ²)), A = {a_lin:.5f} nm "
-          f"= {a_lin / (static * q):.4f} δ_st·Q (δ_st = {static:.5f} nm, Q = {q:.0f})\n")
+    print(
+        f"ω_1 = {w1:.6e} rad/ps, ζ = {ZETA}, ω_1√(1−2ζ²) = {wd:.6e}; exact linear steady-state peak: "
+        f"ω = {w_lin:.6e} ({w_lin / wd - 1:+.1e} of ω_1√(1−2ζ²)), A = {a_lin:.5f} nm "
+        f"= {a_lin / (static * q):.4f} δ_st·Q (δ_st = {static:.5f} nm, Q = {q:.0f})\n"
+    )
     run(system, y0, w1, HARMONIC_FORCE, (0.97, 1.03), epsilons[0])  # compile
-    print("| ε | range (of ω_1) | sweep rate (rad/ps²) | periods per sweep | up error | down error | mean error "
-          "| A_up / A_ss | A_down / A_ss | A_up / (δ_st Q) | warm (s) | steps |")
+    print(
+        "| ε | range (of ω_1) | sweep rate (rad/ps²) | periods per sweep | up error | down error | mean error "
+        "| A_up / A_ss | A_down / A_ss | A_up / (δ_st Q) | warm (s) | steps |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for eps in epsilons:
         half = 0.03 if eps <= 2 else 0.06  # the range must hold the lagging peak (+2.7 % at ε = 4)
@@ -105,17 +120,21 @@ def harmonic_table(epsilons) -> None:
         wall = time.perf_counter() - start
         (fu, au), (fd, ad) = peak(sw)
         periods = sw.duration * w1 / (2 * np.pi)
-        print(f"| {eps:g} | 1 ± {half:.2f} | {sw.sweep_rate:.3e} | {periods:.0f} | {fu / wd - 1:+.2e} | {fd / wd - 1:+.2e} "
-              f"| {(fu + fd) / 2 / wd - 1:+.1e} | {au / a_lin:.4f} | {ad / a_lin:.4f} "
-              f"| {au / (static * q):.4f} | {wall:.1f} | {sw.steps} |")
+        print(
+            f"| {eps:g} | 1 ± {half:.2f} | {sw.sweep_rate:.3e} | {periods:.0f} | {fu / wd - 1:+.2e} | {fd / wd - 1:+.2e} "
+            f"| {(fu + fd) / 2 / wd - 1:+.1e} | {au / a_lin:.4f} | {ad / a_lin:.4f} "
+            f"| {au / (static * q):.4f} | {wall:.1f} | {sw.steps} |"
+        )
     print()
 
 
 def solver_table(epsilon=1.0, steps=(50, 100, 200, 400)) -> None:
     system, y0, w1 = system_for("harmonic")
     wd = w1 * np.sqrt(1 - 2 * ZETA**2)
-    rows = [("verlet", {"dt": stable_step(system, 0.5)}, "0.5 of the stability limit"),
-            ("verlet", {}, "0.8 of the stability limit (default)")]
+    rows = [
+        ("verlet", {"dt": stable_step(system, 0.5)}, "0.5 of the stability limit"),
+        ("verlet", {}, "0.8 of the stability limit (default)"),
+    ]
     for n in steps:
         rows.append(("implicit", {"dt": 2 * np.pi / (1.03 * w1) / n}, f"{n} per period"))
     print(f"Solvers at ε = {epsilon:g}, range ω_1(1 ± 3 %):\n")
@@ -130,8 +149,10 @@ def solver_table(epsilon=1.0, steps=(50, 100, 200, 400)) -> None:
         sw = run(system, y0, w1, HARMONIC_FORCE, (0.97, 1.03), epsilon, solver=name, **kw)
         wall = time.perf_counter() - start
         (fu, au), (fd, ad) = peak(sw)
-        print(f"| {name} | {label} | {sw.dt:.4g} | {fu / wd - 1:+.2e} | {fd / wd - 1:+.2e} "
-              f"| {(fu + fd) / 2 / wd - 1:+.1e} | {au:.5f} | {wall:.1f} | {sw.steps} |")
+        print(
+            f"| {name} | {label} | {sw.dt:.4g} | {fu / wd - 1:+.2e} | {fd / wd - 1:+.2e} "
+            f"| {(fu + fd) / 2 / wd - 1:+.1e} | {au:.5f} | {wall:.1f} | {sw.steps} |"
+        )
     print()
 
 
@@ -139,8 +160,10 @@ def _energetic_row(label, sw, omega1, wall) -> str:
     (fu, au), (fd, ad) = peak(sw)
     drop = float(np.max(-np.diff(sw.cycle_amplitude_down)))
     gap = float(np.max(np.abs(sw.amplitude_down - sw.amplitude_up)))
-    return (f"| {label} | {fu / omega1:.4f} | {au:.2f} | {fd / omega1:.4f} | {ad:.2f} | {(fu - fd) / omega1:.4f} "
-            f"| {drop:.2f} | {gap:.2f} | {wall:.1f} | {sw.status} |")
+    return (
+        f"| {label} | {fu / omega1:.4f} | {au:.2f} | {fd / omega1:.4f} | {ad:.2f} | {(fu - fd) / omega1:.4f} "
+        f"| {drop:.2f} | {gap:.2f} | {wall:.1f} | {sw.status} |"
+    )
 
 
 ENERGETIC_HEADER = (
@@ -150,8 +173,9 @@ ENERGETIC_HEADER = (
 )
 
 
-def energetic_table(forces, epsilons=(4.0, 2.0, 1.0), span=(0.55, 1.04), rate_force=6e-3,
-                    implicit_steps=100) -> None:
+def energetic_table(
+    forces, epsilons=(4.0, 2.0, 1.0), span=(0.55, 1.04), rate_force=6e-3, implicit_steps=100
+) -> None:
     system, y0, w1 = system_for("energetic")
     harmonic, y0h, _ = system_for("harmonic")
     bending = system.beam.bending
@@ -160,9 +184,11 @@ def energetic_table(forces, epsilons=(4.0, 2.0, 1.0), span=(0.55, 1.04), rate_fo
     kappa = float(system.beam.strains(mode_state(system.beam, 1, 1.0))[1][0, 0])
     tip_m0 = m0 / (b * abs(kappa))
     static = LENGTH**4 / (8 * b)  # tip per nN/nm, harmonic
-    print(f"Energetic (relaxed) law, ω_1 = {w1:.6e} rad/ps, M_0 = {m0:.0f} aJ: the root moment reaches M_0 at "
-          f"a mode-1 tip amplitude of {tip_m0:.1f} nm, the linear steady-state peak (1.013 δ_st Q) at "
-          f"F = {tip_m0 / (1.0134 * static / (2 * ZETA)):.2e} nN/nm. Range ω_1({span[0]} … {span[1]}).\n")
+    print(
+        f"Energetic (relaxed) law, ω_1 = {w1:.6e} rad/ps, M_0 = {m0:.0f} aJ: the root moment reaches M_0 at "
+        f"a mode-1 tip amplitude of {tip_m0:.1f} nm, the linear steady-state peak (1.013 δ_st Q) at "
+        f"F = {tip_m0 / (1.0134 * static / (2 * ZETA)):.2e} nN/nm. Range ω_1({span[0]} … {span[1]}).\n"
+    )
     eps = epsilons[len(epsilons) // 2]
     run(system, y0, w1, forces[0], span, eps)  # compile
     run(harmonic, y0h, w1, HARMONIC_FORCE, span, eps)
@@ -170,13 +196,19 @@ def energetic_table(forces, epsilons=(4.0, 2.0, 1.0), span=(0.55, 1.04), rate_fo
     print(ENERGETIC_HEADER)
     start = time.perf_counter()
     sw = run(harmonic, y0h, w1, HARMONIC_FORCE, span, eps)
-    print(_energetic_row(f"harmonic law, {HARMONIC_FORCE:.0e} (linear reference)", sw, w1, time.perf_counter() - start))
+    print(
+        _energetic_row(
+            f"harmonic law, {HARMONIC_FORCE:.0e} (linear reference)", sw, w1, time.perf_counter() - start
+        )
+    )
     for force in forces:
         start = time.perf_counter()
         sw = run(system, y0, w1, force, span, eps)
         print(_energetic_row(f"{force:.1e}", sw, w1, time.perf_counter() - start))
-    print(f"\nAgainst the sweep rate, F = {rate_force:.0e} nN/nm (last row: ImplicitMidpoint, "
-          f"{implicit_steps} steps per period of ω_1·{span[1]}, at ε = {eps:g}):\n")
+    print(
+        f"\nAgainst the sweep rate, F = {rate_force:.0e} nN/nm (last row: ImplicitMidpoint, "
+        f"{implicit_steps} steps per period of ω_1·{span[1]}, at ε = {eps:g}):\n"
+    )
     print(ENERGETIC_HEADER.replace("| F (nN/nm) |", "| ε |"))
     for e in epsilons:
         start = time.perf_counter()
@@ -195,8 +227,10 @@ def mesh_and_solver_table(force=6e-3, span=(0.70, 1.04)) -> None:
     """The energetic sweep of tests/test_sweep.py (ε = 4) on 4/6/8 elements, and at ε = 2 with Verlet
     at two steps and ImplicitMidpoint at two: how well the peaks and the drop are determined."""
     global ELEMENTS
-    print(f"Energetic law, F = {force:.0e} nN/nm, range ω_1({span[0]} … {span[1]}): mesh (ε = 4, Verlet) and "
-          "solver/step (ε = 2, 4 elements). Each row compiles (warm = compile + run).\n")
+    print(
+        f"Energetic law, F = {force:.0e} nN/nm, range ω_1({span[0]} … {span[1]}): mesh (ε = 4, Verlet) and "
+        "solver/step (ε = 2, 4 elements). Each row compiles (warm = compile + run).\n"
+    )
     print(ENERGETIC_HEADER.replace("| F (nN/nm) |", "| case |"))
     default = ELEMENTS
     for elements in (4, 6, 8):
@@ -207,8 +241,12 @@ def mesh_and_solver_table(force=6e-3, span=(0.70, 1.04)) -> None:
         print(_energetic_row(f"ε = 4, {elements} elements", sw, w1, time.perf_counter() - start))
     ELEMENTS = default
     system, y0, w1 = system_for("energetic")
-    for name, fraction, steps in (("verlet", 0.8, None), ("verlet", 0.4, None), ("implicit", None, 100),
-                                  ("implicit", None, 200)):
+    for name, fraction, steps in (
+        ("verlet", 0.8, None),
+        ("verlet", 0.4, None),
+        ("implicit", None, 100),
+        ("implicit", None, 200),
+    ):
         if name == "verlet":
             kw, label = {"dt": stable_step(system, fraction)}, f"ε = 2, Verlet {fraction} of its limit"
         else:

@@ -66,7 +66,9 @@ def main() -> None:
         "scenes", nargs="*", default=sorted(str(p) for p in (ROOT / "runs").glob("rate_limit_*.toml"))
     )
     parser.add_argument("--durations", type=float, nargs="+", default=[1e4, 4e4, 1.6e5])
-    parser.add_argument("--points", type=int, default=None, help="path points per segment (default: the scene's)")
+    parser.add_argument(
+        "--points", type=int, default=None, help="path points per segment (default: the scene's)"
+    )
     parser.add_argument("--out", default=str(ROOT / "docs" / "figures" / "rate_limit.png"))
     parser.add_argument("--plot-only", action="store_true", help="draw the figure from analysis/results only")
     args = parser.parse_args()
@@ -81,7 +83,9 @@ def main() -> None:
         base = d.load_scene(scene_file)
         if args.points is not None:
             vertices = _vertices(np.asarray(base.path.values))
-            base = dataclasses.replace(base, path=LoadPath.piecewise_linear(base.path.control, vertices, args.points))
+            base = dataclasses.replace(
+                base, path=LoadPath.piecewise_linear(base.path.control, vertices, args.points)
+            )
         name = pathlib.Path(scene_file).stem.removeprefix("rate_limit_")
         rows = []
         for duration in args.durations:
@@ -104,14 +108,24 @@ def main() -> None:
         print(f"| {name} | fitted: error ∝ rate^{slope:.2f} | | | | | |")
         results = ROOT / "analysis" / "results"
         results.mkdir(exist_ok=True)
-        (results / f"rate_limit_{name}.json").write_text(json.dumps(
-            {"units": base.path.units, "rates": rates.tolist(), "error": err.tolist(), "rippled": rip.tolist(),
-             "slope": float(slope)}, indent=1))
+        (results / f"rate_limit_{name}.json").write_text(
+            json.dumps(
+                {
+                    "units": base.path.units,
+                    "rates": rates.tolist(),
+                    "error": err.tolist(),
+                    "rippled": rip.tolist(),
+                    "slope": float(slope),
+                },
+                indent=1,
+            )
+        )
     for file in sorted((ROOT / "analysis" / "results").glob("rate_limit_*.json")):
         data = json.loads(file.read_text())
         name = file.stem.removeprefix("rate_limit_")
         curves["rate_limit_" + name] = tuple(np.asarray(data[k]) for k in ("rates", "error", "rippled")) + (
-            data["units"],)
+            data["units"],
+        )
     import matplotlib
 
     matplotlib.use("Agg")

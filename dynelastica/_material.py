@@ -82,10 +82,14 @@ def kinetic_law(name: str, parameters: dict | None = None) -> AbstractKineticLaw
     try:
         return cls(**parameters)
     except TypeError as error:  # a required parameter is missing
-        raise DynelasticaError(f"law = {name!r} needs [kinetics] parameters {', '.join(accepted)}: {error}") from None
+        raise DynelasticaError(
+            f"law = {name!r} needs [kinetics] parameters {', '.join(accepted)}: {error}"
+        ) from None
 
 
-def material(tube: Tube, law: str | AbstractKineticLaw, parameters: dict | None = None) -> QuasiStaticMaterial:
+def material(
+    tube: Tube, law: str | AbstractKineticLaw, parameters: dict | None = None
+) -> QuasiStaticMaterial:
     """The :class:`QuasiStaticMaterial` of ``tube`` under ``law``: ``"harmonic"``, a registered law
     name (with its ``parameters``), or a kinetic-law instance (see module docstring)."""
     if isinstance(law, AbstractKineticLaw):

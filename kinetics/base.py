@@ -58,7 +58,9 @@ class AbstractKineticLaw(eqx.Module):
         if isinstance(name, str):
             other = REGISTRY.get(name)
             if other is not None and other.__qualname__ != cls.__qualname__:
-                raise TypeError(f"kinetic law name {name!r} is taken by {other.__module__}.{other.__qualname__}")
+                raise TypeError(
+                    f"kinetic law name {name!r} is taken by {other.__module__}.{other.__qualname__}"
+                )
             REGISTRY[name] = cls
 
     @abc.abstractmethod

@@ -63,8 +63,14 @@ def _inverse(function, targets, bound):
     solver = optx.Bisection(rtol=1e-12, atol=1e-12, expand_if_necessary=False)
 
     def invert(target):
-        sol = optx.root_find(lambda x, _: function(x) - target, solver, jnp.zeros(()),
-                             options=dict(lower=-bound, upper=bound), max_steps=200, throw=False)
+        sol = optx.root_find(
+            lambda x, _: function(x) - target,
+            solver,
+            jnp.zeros(()),
+            options=dict(lower=-bound, upper=bound),
+            max_steps=200,
+            throw=False,
+        )
         return sol.value
 
     return jnp.vectorize(invert)(targets) if targets.ndim else invert(targets)

@@ -151,8 +151,11 @@ def test_dynamic_scene_errors(tmp_path, capsys):
     scene.write_text(DYNAMIC.replace("duration = 2000.0", "duration = -1.0"))
     assert main(["run", str(scene)]) == 2
     assert "dynamics.duration must be > 0" in capsys.readouterr().err
-    scene.write_text(DYNAMIC.replace('law = "energetic"', 'law = "frictional"').replace(
-        "[dynamics]", '[dynamics]\nsolver = "dopri5"'))
+    scene.write_text(
+        DYNAMIC.replace('law = "energetic"', 'law = "frictional"').replace(
+            "[dynamics]", '[dynamics]\nsolver = "dopri5"'
+        )
+    )
     assert main(["run", str(scene)]) == 2
     assert "dynamics.solver" in capsys.readouterr().err
     scene.write_text(DYNAMIC.replace("length = 150.0", "length = 100.0"))

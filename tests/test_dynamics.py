@@ -77,7 +77,9 @@ def test_energetic_energy_conserved_over_100_periods_implicit():
     ~40 s for this run; the discrete gradient conserves U + KE to the Newton tolerance.)"""
     b = beam("energetic", elements=2)
     period = 2 * np.pi / float(transverse_modes(b, count=1)[0][0])
-    omega, traj = free_vibration(b, 40.0, 100, saves_per_period=20, solver=ImplicitMidpoint(), dt=period / 100)
+    omega, traj = free_vibration(
+        b, 40.0, 100, saves_per_period=20, solver=ImplicitMidpoint(), dt=period / 100
+    )
     assert traj.result == diffrax.RESULTS.successful and int(traj.steps) == 10_000
     assert np.all(np.isfinite(np.asarray(traj.final.q)))
     assert float(np.max(traj.outputs["rippled_length"])) > 5.0  # the root crosses the Maxwell plateau
@@ -188,5 +190,9 @@ def test_banded_mass_solve_matches_dense():
     system = MechanicalSystem(b)
     assert system.inverse_mass is None
     p = np.random.default_rng(3).normal(size=b.dofs)
-    np.testing.assert_allclose(system.velocity(p), np.linalg.solve(np.asarray(b.mass_matrix()), p),
-                               rtol=1e-11, atol=1e-11 * np.max(np.abs(np.linalg.solve(np.asarray(b.mass_matrix()), p))))
+    np.testing.assert_allclose(
+        system.velocity(p),
+        np.linalg.solve(np.asarray(b.mass_matrix()), p),
+        rtol=1e-11,
+        atol=1e-11 * np.max(np.abs(np.linalg.solve(np.asarray(b.mass_matrix()), p))),
+    )

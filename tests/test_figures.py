@@ -43,10 +43,13 @@ def _cantilever_file(path: pathlib.Path) -> pathlib.Path:
     force = stiffness * deflection / (1 + 0.05 * deflection)
     boundary = np.clip(ell - 2278.0 / np.maximum(force, 1e-9), 0, ell)
     with h5py.File(path, "w") as f:
-        _root(f, "cantilever", "energetic",
-              'problem = "cantilever"\nlaw = "energetic"\n[tube]\npreset = "20-walled"\n')
-        _path(f.create_group("path"), force, deflection, boundary,
-              boundary_abscissa=(boundary, "nm"))
+        _root(
+            f,
+            "cantilever",
+            "energetic",
+            'problem = "cantilever"\nlaw = "energetic"\n[tube]\npreset = "20-walled"\n',
+        )
+        _path(f.create_group("path"), force, deflection, boundary, boundary_abscissa=(boundary, "nm"))
         _path(f.create_group("harmonic/path"), stiffness * deflection, deflection, np.zeros(n))
         x = np.linspace(0, ell, 101)
         shape = f.create_group("shape")
@@ -62,28 +65,48 @@ def _cantilever_file(path: pathlib.Path) -> pathlib.Path:
 def _uniform_moment_file(path: pathlib.Path) -> pathlib.Path:
     """A frictional M–κ̄ loop (smooth branch, plateau at M_M, rippled branch, plateau at M_m)."""
     kappa = np.concatenate([np.linspace(0, 4e-3, 30), np.linspace(4e-3, 0, 30)[1:]])
-    moment = np.where(np.arange(kappa.size) < 30, np.minimum(1.4e6 * kappa, 2811.3),
-                      np.minimum(1.4e6 * kappa, 1996.1))
+    moment = np.where(
+        np.arange(kappa.size) < 30, np.minimum(1.4e6 * kappa, 2811.3), np.minimum(1.4e6 * kappa, 1996.1)
+    )
     fraction = np.clip((kappa - 2e-3) / 2e-3, 0, 1)
     with h5py.File(path, "w") as f:
-        _root(f, "uniform-moment", "frictional",
-              'problem = "uniform-moment"\nlaw = "frictional"\ntitle = "loop"\n'
-              '[tube]\npreset = "20-walled"\n')
-        _path(f.create_group("path"), np.zeros(kappa.size), 1e3 * kappa, 100 * fraction,
-              moment=(moment, "aJ"), curvature=(kappa, "1/nm"), rippled_fraction=(fraction, "-"))
-        _path(f.create_group("harmonic/path"), np.zeros(kappa.size), 1e3 * kappa,
-              np.zeros(kappa.size), moment=(1.4e6 * kappa, "aJ"), curvature=(kappa, "1/nm"))
+        _root(
+            f,
+            "uniform-moment",
+            "frictional",
+            'problem = "uniform-moment"\nlaw = "frictional"\ntitle = "loop"\n[tube]\npreset = "20-walled"\n',
+        )
+        _path(
+            f.create_group("path"),
+            np.zeros(kappa.size),
+            1e3 * kappa,
+            100 * fraction,
+            moment=(moment, "aJ"),
+            curvature=(kappa, "1/nm"),
+            rippled_fraction=(fraction, "-"),
+        )
+        _path(
+            f.create_group("harmonic/path"),
+            np.zeros(kappa.size),
+            1e3 * kappa,
+            np.zeros(kappa.size),
+            moment=(1.4e6 * kappa, "aJ"),
+            curvature=(kappa, "1/nm"),
+        )
     return path
 
 
 def _size_effect_file(path: pathlib.Path) -> pathlib.Path:
     with h5py.File(path, "w") as f:
-        _root(f, "size-effect", "energetic",
-              'problem = "size-effect"\nlaw = "energetic"\n[study]\n'
-              'tubes = ["10-walled", "20-walled", "40-walled"]\n')
+        _root(
+            f,
+            "size-effect",
+            "energetic",
+            'problem = "size-effect"\nlaw = "energetic"\n[study]\n'
+            'tubes = ["10-walled", "20-walled", "40-walled"]\n',
+        )
         root = f.create_group("size_effect")
-        for name, b, knee in (("10-walled", 7.0, 0.05), ("20-walled", 14.0, 0.03),
-                              ("40-walled", 28.0, 0.02)):
+        for name, b, knee in (("10-walled", 7.0, 0.05), ("20-walled", 14.0, 0.03), ("40-walled", 28.0, 0.02)):
             half_span = 8 * b
             relative = np.linspace(0, 0.3, 50)
             ratio = np.where(relative < knee, 1.0, 1.0 / (1 + 3 * (relative - knee)))
@@ -101,8 +124,7 @@ def _size_effect_file(path: pathlib.Path) -> pathlib.Path:
     return path
 
 
-def _assert_figures(paths: list[pathlib.Path], folder: pathlib.Path, stem: str,
-                    names: set[str]) -> None:
+def _assert_figures(paths: list[pathlib.Path], folder: pathlib.Path, stem: str, names: set[str]) -> None:
     assert {p.name for p in paths} == {f"{stem}_{name}.png" for name in names}
     for png in paths:
         assert png.parent == folder
@@ -132,8 +154,13 @@ def test_forest_with_contacts_and_failed_status(tmp_path: pathlib.Path) -> None:
     penetration = np.linspace(0, 350, 40)
     with h5py.File(tmp_path / "forest.h5", "w") as f:
         _root(f, "forest", "energetic", "not [valid toml", status="failed: test stop")
-        _path(f.create_group("path"), 0.02 * penetration**1.2, penetration, 3 * penetration,
-              contacts=(np.floor(penetration / 30), "-"))
+        _path(
+            f.create_group("path"),
+            0.02 * penetration**1.2,
+            penetration,
+            3 * penetration,
+            contacts=(np.floor(penetration / 30), "-"),
+        )
     paths = plot_results(tmp_path / "forest.h5")
     _assert_figures(paths, tmp_path, "forest", {"force_deflection", "rippled_length"})
 

@@ -43,14 +43,17 @@ def test_block_tridiagonal_solve_matches_dense(method):
     diag, sub = rng.standard_normal((n, 4, 4)), rng.standard_normal((n - 1, 4, 4))
     low = np.zeros((4 * n, 4 * n))
     for i in range(n):
-        low[4 * i:4 * i + 4, 4 * i:4 * i + 4] = diag[i]
+        low[4 * i : 4 * i + 4, 4 * i : 4 * i + 4] = diag[i]
         if i:
-            low[4 * i:4 * i + 4, 4 * i - 4:4 * i] = sub[i - 1]
+            low[4 * i : 4 * i + 4, 4 * i - 4 : 4 * i] = sub[i - 1]
     dense = low @ low.T + np.eye(4 * n)
     blocks = dense.reshape(n, 4, n, 4)
     i = np.arange(n)
-    a = BlockTridiagonal(jnp.asarray(blocks[i, :, i, :]), jnp.asarray(blocks[i[1:], :, i[:-1], :]),
-                         jnp.asarray(blocks[i[:-1], :, i[1:], :]))
+    a = BlockTridiagonal(
+        jnp.asarray(blocks[i, :, i, :]),
+        jnp.asarray(blocks[i[1:], :, i[:-1], :]),
+        jnp.asarray(blocks[i[:-1], :, i[1:], :]),
+    )
     np.testing.assert_array_equal(np.asarray(a.dense()), dense)
     rhs = rng.standard_normal((n, 4))
     reference = np.asarray(jnp.linalg.solve(jnp.asarray(dense), jnp.asarray(rhs.ravel())))
@@ -65,8 +68,15 @@ def test_banded_stiffness_and_mass_match_dense():
     # a stretched arc whose curvature lies on the Maxwell plateau κ_1 < κ < κ_2
     k1, k2 = (float(k) for k in beam.bending.maxwell_curvatures)
     kappa, s = 0.5 * (k1 + k2), np.asarray(beam.mesh.node_positions)
-    nodal = np.stack([np.sin(kappa * s) / kappa, (1 - np.cos(kappa * s)) / kappa,
-                      1.001 * np.cos(kappa * s), 1.001 * np.sin(kappa * s)], axis=-1)
+    nodal = np.stack(
+        [
+            np.sin(kappa * s) / kappa,
+            (1 - np.cos(kappa * s)) / kappa,
+            1.001 * np.cos(kappa * s),
+            1.001 * np.sin(kappa * s),
+        ],
+        axis=-1,
+    )
     q = beam.coordinates(jnp.asarray(nodal))
     layout = _Layout(beam)
     free = np.flatnonzero(layout.mask.ravel())
@@ -106,8 +116,9 @@ def test_free_vibration_energy_and_phase_error():
         energy = np.asarray(run.outputs["kinetic"] + run.outputs["elastic"])[at_steps]
         # measured max|E − E0|/E0: 5.7e-8 (100 steps/period), 1.2e-8 (200), 3.0e-9 (400)
         assert np.max(np.abs(energy - energy[0])) / energy[0] <= 1e-6
-        frequency = _zero_crossing_frequency(np.asarray(run.time)[at_steps],
-                                             np.asarray(run.outputs["tip_displacement"][:, 1])[at_steps])
+        frequency = _zero_crossing_frequency(
+            np.asarray(run.time)[at_steps], np.asarray(run.outputs["tip_displacement"][:, 1])[at_steps]
+        )
         errors.append(frequency / omega - 1.0)
         # midpoint: ω_h h = 2 arctan(ωh/2), i.e. −(ωh)²/12 to leading order
         predicted.append(2.0 / (omega * h) * np.arctan(omega * h / 2) - 1.0)
@@ -126,20 +137,31 @@ LOAD_AT, LENGTH = 112.0, 150.0
 SAVES = 401
 
 
-def _cantilever(force=(0.0, 0.0, 0.0), deflection=(0.0, 0.0, 0.0), node_target=(0.0, 0.0, 0.0),
-                duration=1.0, contact_stiffness=0.0, node_stiffness=0.0, damping=0.0):
+def _cantilever(
+    force=(0.0, 0.0, 0.0),
+    deflection=(0.0, 0.0, 0.0),
+    node_target=(0.0, 0.0, 0.0),
+    duration=1.0,
+    contact_stiffness=0.0,
+    node_stiffness=0.0,
+    damping=0.0,
+):
     beam = Beam.from_tube(TUBE, PhaseTransformingBending.from_tube(TUBE), LENGTH, 12, relaxed=True)
     path = lambda values: PiecewiseLinear.path(values, duration)  # noqa: E731
-    loads = (PointForceAtAbscissa(LOAD_AT, path(force)),
-             PrescribedDeflectionAtAbscissa(LOAD_AT, path(deflection), contact_stiffness),
-             NodeSpring(path(node_target), node_stiffness, node=-1))
+    loads = (
+        PointForceAtAbscissa(LOAD_AT, path(force)),
+        PrescribedDeflectionAtAbscissa(LOAD_AT, path(deflection), contact_stiffness),
+        NodeSpring(path(node_target), node_stiffness, node=-1),
+    )
     return MechanicalSystem(beam, loads=loads, damping=damping)
 
 
 def _probe(system, t, y):
-    return {"deflection": deflection_at_abscissa(system.beam, y.q, LOAD_AT),
-            "contact": system.loads[1].contact_force(system.beam, t, y.q),
-            "node": system.loads[2].spring_force(system.beam, t, y.q)}
+    return {
+        "deflection": deflection_at_abscissa(system.beam, y.q, LOAD_AT),
+        "contact": system.loads[1].contact_force(system.beam, t, y.q),
+        "node": system.loads[2].spring_force(system.beam, t, y.q),
+    }
 
 
 def _run(system, y0, duration, steps_per_period):
@@ -148,8 +170,16 @@ def _run(system, y0, duration, steps_per_period):
     period = 2 * np.pi / float(transverse_modes(system.beam)[0][0])
     spacing = duration / (SAVES - 1)
     dt = spacing / np.ceil(spacing * steps_per_period / period)
-    run = simulate(system, y0, duration, solver=ImplicitMidpoint(), dt=dt,
-                   save_times=np.linspace(0.0, duration, SAVES), progress=False, outputs=_probe)
+    run = simulate(
+        system,
+        y0,
+        duration,
+        solver=ImplicitMidpoint(),
+        dt=dt,
+        save_times=np.linspace(0.0, duration, SAVES),
+        progress=False,
+        outputs=_probe,
+    )
     assert run.time.shape == (SAVES,), run.result
     return period, {k: np.asarray(v) for k, v in run.outputs.items()}
 
@@ -184,7 +214,9 @@ def test_failed_newton_step_is_retried_in_substeps():
     y0 = initial_state(system, mode_state(system.beam, 1, 5.0))
     kwargs = dict(dt=25.0, save_times=np.linspace(0.0, 10_000.0, SAVES), progress=False, outputs=_probe)
     stopped = simulate(system, y0, 10_000.0, solver=ImplicitMidpoint(substep_levels=0), **kwargs)
-    assert stopped.result == diffrax.RESULTS.nonlinear_max_steps_reached and float(stopped.final_time) < 10_000.0
+    assert (
+        stopped.result == diffrax.RESULTS.nonlinear_max_steps_reached and float(stopped.final_time) < 10_000.0
+    )
     run = simulate(system, y0, 10_000.0, solver=ImplicitMidpoint(), **kwargs)
     assert run.result == diffrax.RESULTS.successful and run.time.shape == (SAVES,)
     closure, _ = _audit({k: np.asarray(v) for k, v in run.outputs.items()})
@@ -229,12 +261,17 @@ def test_quasi_static_path_converges_to_static_solution():
 def test_stiff_penalty_springs_converge():
     stiffness = 3 * float(TUBE.bending_stiffness) / LOAD_AT**3  # the cantilever's own, ≈ 3 nN/nm
     duration = 2e4
-    system = _cantilever(deflection=(0.0, 40.0, 0.0), contact_stiffness=1e3 * stiffness, duration=duration,
-                         damping=2e-3)
+    system = _cantilever(
+        deflection=(0.0, 40.0, 0.0), contact_stiffness=1e3 * stiffness, duration=duration, damping=2e-3
+    )
     _, out = _run(system, initial_state(system), duration, 30)  # a failed Newton solve stops it early
     target = 40.0 * (1.0 - np.abs(np.linspace(-1.0, 1.0, SAVES)))
     assert np.max(np.abs(out["deflection"] - target)) < 0.05  # 1 nm of spring stretch is ≈ 3e3 nN
-    system = _cantilever(node_target=(0.0, 60.0, 0.0), node_stiffness=1e3 * 3 * float(TUBE.bending_stiffness)
-                         / LENGTH**3, duration=duration, damping=2e-3)
+    system = _cantilever(
+        node_target=(0.0, 60.0, 0.0),
+        node_stiffness=1e3 * 3 * float(TUBE.bending_stiffness) / LENGTH**3,
+        duration=duration,
+        damping=2e-3,
+    )
     _, out = _run(system, initial_state(system), duration, 30)
     assert np.all(np.isfinite(out["node"]))

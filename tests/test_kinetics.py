@@ -19,8 +19,10 @@ KD = float(BENDING.transition_curvature)
 
 def catalogue():
     """One instance of every registered law (parameters where needed) plus user-function laws."""
-    params = {"viscous": [{"eta": 2.0}, {"eta": 0.5, "thresholds": "frictional"}],
-              "power-law": [{"eta": 1.0, "exponent": 0.5}, {"eta": 3.0, "exponent": 2.0}]}
+    params = {
+        "viscous": [{"eta": 2.0}, {"eta": 0.5, "thresholds": "frictional"}],
+        "power-law": [{"eta": 1.0, "exponent": 0.5}, {"eta": 3.0, "exponent": 2.0}],
+    }
     laws = []
     for name, cls in kinetics.REGISTRY.items():
         for p in params.get(name, [{}]):
@@ -61,9 +63,11 @@ def test_viscous_limits_and_bad_input():
         kinetics.UserLaw()
     # the static limit of each viscous law is the energetic / frictional material
     assert float(d.material(TUBE, "viscous", {"eta": 1.0}).advance_moment) == pytest.approx(
-        float(BENDING.maxwell_moment), rel=1e-12)
+        float(BENDING.maxwell_moment), rel=1e-12
+    )
     assert float(d.material(TUBE, "viscous", {"eta": 1.0, "thresholds": "frictional"}).advance_moment) == (
-        pytest.approx(float(BENDING.max_smooth_moment), rel=1e-9))
+        pytest.approx(float(BENDING.max_smooth_moment), rel=1e-9)
+    )
 
 
 @jax.jit
@@ -82,8 +86,9 @@ def test_mixture_energy_identities():
         np.testing.assert_allclose((1 - lam) * kl + lam * kh, k, rtol=1e-13)
         np.testing.assert_allclose(dk, m, rtol=1e-12)
         np.testing.assert_allclose(dl, -mixture.extended_driving_force(BENDING, m), rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(mixture.mixture_energy(BENDING, k, 0.0), 0.5 * BENDING.bending_stiffness * k**2,
-                               rtol=1e-14)
+    np.testing.assert_allclose(
+        mixture.mixture_energy(BENDING, k, 0.0), 0.5 * BENDING.bending_stiffness * k**2, rtol=1e-14
+    )
     # minimising over λ gives the relaxed energy w** (eq. (12))
     lams = jnp.linspace(0.0, 1.0, 4001)
     for kk in (0.8 * KD, 1.5 * KD, 4.0 * KD):
@@ -93,7 +98,9 @@ def test_mixture_energy_identities():
     k0, lam0 = 1.7 * KD, 0.4
     stiff = jax.grad(lambda a: mixture.mixture_moment(BENDING, a, lam0))(k0)
     h = 1e-6 * k0
-    fd = (mixture.mixture_moment(BENDING, k0 + h, lam0) - mixture.mixture_moment(BENDING, k0 - h, lam0)) / (2 * h)
+    fd = (mixture.mixture_moment(BENDING, k0 + h, lam0) - mixture.mixture_moment(BENDING, k0 - h, lam0)) / (
+        2 * h
+    )
     assert float(stiff) == pytest.approx(float(fd), rel=1e-7)
 
 

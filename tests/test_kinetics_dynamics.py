@@ -6,7 +6,6 @@ each law compiles once. The accuracy study at finer meshes and slower rates is
 analysis/kinetics_rate_limit.py (docs/benchmarks.md).
 """
 
-
 import h5py
 import numpy as np
 import pytest
@@ -47,8 +46,10 @@ def deviation(result):
     """(deflection error of the peak, rippled-length error of ℓ) against the static solution."""
     static, path = result.static, result.path
     peak = np.max(np.abs(static.deflection))
-    return (np.max(np.abs(path["deflection"] - np.asarray(static.deflection))) / peak,
-            np.max(np.abs(path["rippled_length"] - np.asarray(static.rippled_length))) / 112.0)
+    return (
+        np.max(np.abs(path["deflection"] - np.asarray(static.deflection))) / peak,
+        np.max(np.abs(path["rippled_length"] - np.asarray(static.rippled_length))) / 112.0,
+    )
 
 
 def audit(result):
@@ -81,7 +82,9 @@ def test_frictional_dissipation_is_the_loop_area(frictional):
     assert np.all(np.diff(phase) >= -1e-12) and phase[0] == 0.0  # never negative
     # static loop: every nm of rippled length gained costs f_M and lost costs |f_m|
     bending = d.PhaseTransformingBending.from_tube(d.Tube.from_preset("20-walled"))
-    area = float(bending.max_driving_force - bending.min_driving_force) * float(np.max(r.static.rippled_length))
+    area = float(bending.max_driving_force - bending.min_driving_force) * float(
+        np.max(r.static.rippled_length)
+    )
     # measured 52.8 aJ against 51.1 (+3.4 %: the dynamic front overshoots the static one)
     assert phase[-1] == pytest.approx(area, rel=0.05)
     assert audit(r) < 1e-9  # discrete gradient + exact phase bookkeeping: measured 7e-14
@@ -136,6 +139,8 @@ def test_phase_state_scene_errors():
     with pytest.raises(d.SceneError, match="kinetics"):
         d.parse_scene(SCENE.format(law="harmonic", duration=1e3) + "[kinetics]\neta = 1.0\n")
     # the static limit of a viscous scene is a static scene too
-    static = d.parse_scene('problem = "cantilever"\nlaw = "viscous"\n[tube]\npreset = "20-walled"\n'
-                           "[geometry]\nload_at = 112.0\n[path]\nforce = [0.0, 40.0]\n[kinetics]\neta = 1.0\n")
+    static = d.parse_scene(
+        'problem = "cantilever"\nlaw = "viscous"\n[tube]\npreset = "20-walled"\n'
+        "[geometry]\nload_at = 112.0\n[path]\nforce = [0.0, 40.0]\n[kinetics]\neta = 1.0\n"
+    )
     assert static.kinetics == {"eta": 1.0} and static.mode == "static"

@@ -27,7 +27,9 @@ SPAN = (0.97, 1.03)  # of ω_1: ± 3 half-bandwidths
 
 
 def _system(law):
-    bending = d.HarmonicBending.from_tube(TUBE) if law == "harmonic" else d.PhaseTransformingBending.from_tube(TUBE)
+    bending = (
+        d.HarmonicBending.from_tube(TUBE) if law == "harmonic" else d.PhaseTransformingBending.from_tube(TUBE)
+    )
     beam = Beam.from_tube(TUBE, bending, LENGTH, ELEMENTS, relaxed=law != "harmonic")
     omega = float(transverse_modes(beam, count=1)[0][0])
     system = MechanicalSystem(beam, (), 2 * ZETA * omega)
@@ -35,8 +37,15 @@ def _system(law):
 
 
 def _sweep(system, y0, omega, force, span, epsilon, **kw) -> Sweep:
-    return driven_sweep(system, y0, force_amplitude=force, frequency_range=(span[0] * omega, span[1] * omega),
-                        sweep_rate=epsilon * (ZETA * omega) ** 2, progress=False, **kw)
+    return driven_sweep(
+        system,
+        y0,
+        force_amplitude=force,
+        frequency_range=(span[0] * omega, span[1] * omega),
+        sweep_rate=epsilon * (ZETA * omega) ** 2,
+        progress=False,
+        **kw,
+    )
 
 
 def _compiled() -> int:
@@ -50,8 +59,14 @@ def harmonic():
     fast = _sweep(system, y0, omega, FORCE, SPAN, 2.0)
     after_first = _compiled()
     slow = _sweep(system, y0, omega, 1.1 * FORCE, SPAN, 1.0)
-    return dict(system=system, y0=y0, omega=omega, fast=fast, slow=slow,
-                compiles=(after_first - before, _compiled() - after_first))
+    return dict(
+        system=system,
+        y0=y0,
+        omega=omega,
+        fast=fast,
+        slow=slow,
+        compiles=(after_first - before, _compiled() - after_first),
+    )
 
 
 # --- the chirp -----------------------------------------------------------------------------------------
@@ -71,9 +86,13 @@ def test_chirp_phase_frequency_and_inverse():
 
 @pytest.mark.parametrize(
     "args, name",
-    [((np.nan, 1.0, 2.0, 1.0), "amplitude"), ((1.0, 0.0, 2.0, 1.0), "start_frequency"),
-     ((1.0, 1.0, -2.0, 1.0), "end_frequency"), ((1.0, 1.0, 2.0, 0.0), "duration"),
-     ((1.0, 1.0, 2.0, np.inf), "duration")],
+    [
+        ((np.nan, 1.0, 2.0, 1.0), "amplitude"),
+        ((1.0, 0.0, 2.0, 1.0), "start_frequency"),
+        ((1.0, 1.0, -2.0, 1.0), "end_frequency"),
+        ((1.0, 1.0, 2.0, 0.0), "duration"),
+        ((1.0, 1.0, 2.0, np.inf), "duration"),
+    ],
 )
 def test_chirp_validation_names_the_argument(args, name):
     with pytest.raises(d.DynelasticaError, match=name):
@@ -90,14 +109,34 @@ def test_cycle_amplitudes_and_peak_on_a_known_envelope():
     # each cycle's |y| maximum lies on the envelope, located where it occurs (here: ω ≡ φ)
     assert np.allclose(amp, 1 + 0.1 * np.cos((freq - 30.0) / 8), rtol=0, atol=2e-4)  # measured 6.2e-5
     empty = np.empty(0)
-    sweep = Sweep(drive_frequency=empty, amplitude_up=empty, amplitude_down=empty, cycle_frequency_up=freq,
-                  cycle_amplitude_up=amp, cycle_frequency_down=freq, cycle_amplitude_down=amp, time_up=empty,
-                  tip_up=empty, time_down=empty, tip_down=empty, force_amplitude=1.0, frequency_range=(1.0, 2.0),
-                  sweep_rate=1.0, duration=1.0, solver="verlet", dt=1.0, steps_up=0, steps_down=0,
-                  wall_time=0.0, start="steady")
+    sweep = Sweep(
+        drive_frequency=empty,
+        amplitude_up=empty,
+        amplitude_down=empty,
+        cycle_frequency_up=freq,
+        cycle_amplitude_up=amp,
+        cycle_frequency_down=freq,
+        cycle_amplitude_down=amp,
+        time_up=empty,
+        tip_up=empty,
+        time_down=empty,
+        tip_down=empty,
+        force_amplitude=1.0,
+        frequency_range=(1.0, 2.0),
+        sweep_rate=1.0,
+        duration=1.0,
+        solver="verlet",
+        dt=1.0,
+        steps_up=0,
+        steps_down=0,
+        wall_time=0.0,
+        start="steady",
+    )
     (f_up, a_up), (f_down, a_down) = peak(sweep)
     # the parabola through the three cycles nearest the top: half-cycle spacing ~3 rad, curvature scale 8 rad
-    assert f_up == pytest.approx(30.0, abs=0.15) and a_up == pytest.approx(1.1, abs=1e-3)  # measured 0.03, 2e-4
+    assert f_up == pytest.approx(30.0, abs=0.15) and a_up == pytest.approx(
+        1.1, abs=1e-3
+    )  # measured 0.03, 2e-4
     assert (f_down, a_down) == (f_up, a_up)
 
 
@@ -120,8 +159,9 @@ def test_driven_sweep_validation():
     moving = initial_state(system, v0=np.ones(system.beam.dofs))
     with pytest.raises(d.DynelasticaError, match="start='steady' needs y0 at rest"):
         driven_sweep(system, moving, **kw, duration=1e4)
-    driven = MechanicalSystem(system.beam, (DistributedForce((0, 1), Chirp(1e-4, omega, 2 * omega, 1e4)),),
-                              system.damping)
+    driven = MechanicalSystem(
+        system.beam, (DistributedForce((0, 1), Chirp(1e-4, omega, 2 * omega, 1e4)),), system.damping
+    )
     with pytest.raises(d.DynelasticaError, match="already carries"):
         driven_sweep(driven, y0, **kw, duration=1e4)
 
@@ -176,15 +216,21 @@ def test_sweep_starts_in_the_linear_steady_state_and_grid_interpolates(harmonic)
     # No start transient: the first cycle carries the steady-state amplitude at the start frequency
     # (measured 2.3e-7 up, 3.9e-5 down: the drive frequency moves within the cycle); later cycles lag the
     # quasi-steady curve (the sweep-rate effect).
-    assert sweep.cycle_amplitude_up[0] / linear(SPAN[0] * omega, 1.1 * FORCE) - 1 == pytest.approx(0, abs=1e-4)
-    assert sweep.cycle_amplitude_down[0] / linear(SPAN[1] * omega, 1.1 * FORCE) - 1 == pytest.approx(0, abs=1e-4)
+    assert sweep.cycle_amplitude_up[0] / linear(SPAN[0] * omega, 1.1 * FORCE) - 1 == pytest.approx(
+        0, abs=1e-4
+    )
+    assert sweep.cycle_amplitude_down[0] / linear(SPAN[1] * omega, 1.1 * FORCE) - 1 == pytest.approx(
+        0, abs=1e-4
+    )
     # From rest (start="given") the drive rings the beam up and beats with its free vibration: on a short
     # sweep the first cycle is 81 % below the steady state (measured).
     given = _sweep(system, harmonic["y0"], omega, FORCE, (0.97, 0.985), 1.0, start="given")
     assert given.cycle_amplitude_up[0] / linear(0.97 * omega, FORCE) < 0.5
     grid = sweep.drive_frequency
     assert np.all(np.diff(grid) > 0) and grid.size == 401
-    assert np.allclose(sweep.amplitude_up, np.interp(grid, sweep.cycle_frequency_up, sweep.cycle_amplitude_up))
+    assert np.allclose(
+        sweep.amplitude_up, np.interp(grid, sweep.cycle_frequency_up, sweep.cycle_amplitude_up)
+    )
     assert sweep.duration == pytest.approx(0.06 * omega / (ZETA * omega) ** 2)
     assert sweep.steps_up == sweep.steps_down > 0 and sweep.steps == 2 * sweep.steps_up
 

@@ -29,8 +29,12 @@ LENGTH = 100.0
 SCALE = float(TUBE.bending_stiffness) / LENGTH**2  # nN per unit α = PL²/B
 PROBLEM = TipLoad(LENGTH)
 # Mattiasson 1981 (docs/model.md §5): α → (tip deflection/L, tip shortening/L), 5 decimals.
-MATTIASSON = {1.0: (0.30172, 0.05643), 2.0: (0.49346, 0.16064), 5.0: (0.71379, 0.38763),
-              10.0: (0.81061, 0.55500)}
+MATTIASSON = {
+    1.0: (0.30172, 0.05643),
+    2.0: (0.49346, 0.16064),
+    5.0: (0.71379, 0.38763),
+    10.0: (0.81061, 0.55500),
+}
 
 
 def _mattiasson_alphas():
@@ -59,8 +63,7 @@ def _scipy_mattiasson(alpha: float) -> tuple[float, float]:
         def rhs(s, y):
             return [y[1], -alpha * math.cos(y[0]), math.cos(y[0]), math.sin(y[0])]
 
-        sol = solve_ivp(rhs, (0.0, 1.0), [0.0, m0, 0.0, 0.0], method="DOP853", rtol=1e-13,
-                        atol=1e-14)
+        sol = solve_ivp(rhs, (0.0, 1.0), [0.0, m0, 0.0, 0.0], method="DOP853", rtol=1e-13, atol=1e-14)
         return sol.y[:, -1]
 
     m0 = brentq(lambda m: end(m)[1], 1e-9, alpha, xtol=1e-15, rtol=1e-15)
@@ -85,10 +88,14 @@ _RES_PATHS = {"harmonic": "mattiasson", "energetic": "ramp"}
 
 @functools.cache
 def _resolution(case: str, steps: int):
-    out = tip_load._solve_path_jit(_law(case), jnp.asarray(LENGTH, dtype=float),
-                                   jnp.asarray(math.pi / 2, dtype=float),
-                                   jnp.asarray(PATHS[_RES_PATHS[case]], dtype=float), None,
-                                   jnp.asarray(steps, dtype=float))
+    out = tip_load._solve_path_jit(
+        _law(case),
+        jnp.asarray(LENGTH, dtype=float),
+        jnp.asarray(math.pi / 2, dtype=float),
+        jnp.asarray(PATHS[_RES_PATHS[case]], dtype=float),
+        None,
+        jnp.asarray(steps, dtype=float),
+    )
     assert bool(np.all(out["converged"]))
     return {k: np.asarray(v) for k, v in out.items()}
 
@@ -147,8 +154,9 @@ def test_force_and_deflection_control_agree(law):
     if law == "harmonic":
         mat, path = _law("harmonic"), "mattiasson"
         forced = PROBLEM.solve(mat, LoadPath("force", PATHS[path] * SCALE))
-        np.testing.assert_allclose(forced.deflection, _solve("harmonic", path).deflection,
-                                   rtol=1e-13, atol=1e-13 * LENGTH)
+        np.testing.assert_allclose(
+            forced.deflection, _solve("harmonic", path).deflection, rtol=1e-13, atol=1e-13 * LENGTH
+        )
     else:
         mat, path = material(TUBE, law), "cycle" if law == "frictional" else "ramp"
         forced = _solve(law, path)
@@ -174,8 +182,9 @@ def test_frictional_hysteresis_and_energetic_retrace():
     # the energetic law retraces itself
     e = np.asarray(en.rippled_length)
     np.testing.assert_allclose(e[100:][::-1], e[:101], atol=1e-9)
-    np.testing.assert_allclose(np.asarray(en.deflection)[100:][::-1],
-                               np.asarray(en.deflection)[:101], atol=1e-9)
+    np.testing.assert_allclose(
+        np.asarray(en.deflection)[100:][::-1], np.asarray(en.deflection)[:101], atol=1e-9
+    )
     # rippling softens: more deflection than harmonic at equal force
     h = _solve("harmonic", "ramp")
     assert float(_solve("energetic", "ramp").deflection[-1]) > float(h.deflection[-1])
@@ -229,14 +238,21 @@ def test_unrolled_tsit5_is_diffrax_tsit5():
 
     def run(solver):
         sol = diffrax.diffeqsolve(
-            tip_load._TERM, solver, 0.0, 1.0, 1.0 / 8, start,
+            tip_load._TERM,
+            solver,
+            0.0,
+            1.0,
+            1.0 / 8,
+            start,
             args=(0.5, 2.0, problem.angle, mat.bending, problem.length),
-            stepsize_controller=diffrax.ConstantStepSize(), saveat=diffrax.SaveAt(t1=True),
-            adjoint=diffrax.ForwardMode(), max_steps=8)
+            stepsize_controller=diffrax.ConstantStepSize(),
+            saveat=diffrax.SaveAt(t1=True),
+            adjoint=diffrax.ForwardMode(),
+            max_steps=8,
+        )
         return np.asarray(sol.ys[-1])
 
-    np.testing.assert_allclose(run(tip_load._SOLVER), run(diffrax.Tsit5()), rtol=1e-13,
-                               atol=1e-13)
+    np.testing.assert_allclose(run(tip_load._SOLVER), run(diffrax.Tsit5()), rtol=1e-13, atol=1e-13)
 
 
 def test_negative_loads_mirror_positive_ones():

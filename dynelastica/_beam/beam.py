@@ -49,8 +49,15 @@ class Beam(eqx.Module):
     relaxed: bool = eqx.field(static=True)
     fixed: tuple[int, ...] = eqx.field(static=True)
 
-    def __init__(self, mesh: HermiteMesh, bending: AbstractBendingLaw, mass_per_length, axial_stiffness,
-                 relaxed: bool = False, fixed: tuple[int, ...] = CLAMP_DOFS):
+    def __init__(
+        self,
+        mesh: HermiteMesh,
+        bending: AbstractBendingLaw,
+        mass_per_length,
+        axial_stiffness,
+        relaxed: bool = False,
+        fixed: tuple[int, ...] = CLAMP_DOFS,
+    ):
         self.mesh = mesh
         self.bending = bending
         self.mass_per_length = jnp.asarray(mass_per_length, dtype=float)
@@ -61,12 +68,25 @@ class Beam(eqx.Module):
             raise DynelasticaError("only DOFs of the first node (0–3) can be fixed")
 
     @classmethod
-    def from_tube(cls, tube: Tube, bending: AbstractBendingLaw, length: float, elements: int,
-                  relaxed: bool = False, fixed: tuple[int, ...] = CLAMP_DOFS) -> Beam:
+    def from_tube(
+        cls,
+        tube: Tube,
+        bending: AbstractBendingLaw,
+        length: float,
+        elements: int,
+        relaxed: bool = False,
+        fixed: tuple[int, ...] = CLAMP_DOFS,
+    ) -> Beam:
         """A beam of ``length`` nm made of ``tube`` (ρA and EA from its walls), clamped at s = 0 by
         default (``fixed``: DOFs of node 0 held at their reference value)."""
-        return cls(HermiteMesh(length, elements), bending, tube.mass_per_length, tube.axial_stiffness,
-                   relaxed=relaxed, fixed=fixed)
+        return cls(
+            HermiteMesh(length, elements),
+            bending,
+            tube.mass_per_length,
+            tube.axial_stiffness,
+            relaxed=relaxed,
+            fixed=fixed,
+        )
 
     # --- coordinates --------------------------------------------------------------------------
     @property
@@ -92,7 +112,7 @@ class Beam(eqx.Module):
         free0 = [i for i in range(4) if i not in self.fixed]
         reference0 = self.reference()[0]
         node0 = [q[free0.index(i)] if i in free0 else reference0[i] for i in range(4)]
-        rest = q[len(free0):].reshape(self.mesh.nodes - 1, 4)
+        rest = q[len(free0) :].reshape(self.mesh.nodes - 1, 4)
         return jnp.concatenate([jnp.stack(node0)[None, :], rest], axis=0)
 
     def coordinates(self, nodal: Float[Array, "nodes 4"]) -> Float[Array, " dofs"]:
@@ -126,7 +146,9 @@ class Beam(eqx.Module):
         """½EA ε² + w(κ), aJ/nm, from r' = (d1x, d1y) and r'' = (d2x, d2y) (arrays of one shape)."""
         stretch = jnp.sqrt(d1x**2 + d1y**2)
         curvature = (d1x * d2y - d1y * d2x) / stretch**3
-        return 0.5 * self.axial_stiffness * (stretch - 1.0) ** 2 + self.bending_energy_density(curvature, phase)
+        return 0.5 * self.axial_stiffness * (stretch - 1.0) ** 2 + self.bending_energy_density(
+            curvature, phase
+        )
 
     def element_energy(self, dofs: Float[Array, "2 4"]) -> Scalar:
         """Elastic energy (aJ) of one element from its two nodes' DOFs [x, y, x', y'] (nm, –).
@@ -151,8 +173,9 @@ class Beam(eqx.Module):
         _, d1, d2 = self.mesh.interpolate(self.assemble(q), GAUSS_XI)
         z = (d1[..., 0], d1[..., 1], d2[..., 0], d2[..., 1])
         grad = jax.grad(lambda *z: jnp.sum(self._point_energy_density(*z, phase)), argnums=(0, 1, 2, 3))
-        columns = [jax.jvp(grad, z, tuple(jnp.full_like(z[0], float(i == j)) for j in range(4)))[1]
-                   for i in range(4)]
+        columns = [
+            jax.jvp(grad, z, tuple(jnp.full_like(z[0], float(i == j)) for j in range(4)))[1] for i in range(4)
+        ]
         hessian = jnp.stack([jnp.stack(c, axis=-1) for c in columns], axis=-1)  # (elements, gauss, 4, 4)
         _, dn, d2n = hermite_basis(GAUSS_XI, h)
         b = np.zeros((GAUSS_XI.size, 4, 8))  # ∂(x', y', x'', y'')/∂(element DOFs) at each Gauss point
@@ -206,8 +229,12 @@ class Beam(eqx.Module):
         nodal = self.assemble(q)
         a, b = nodal[e], nodal[e + 1]
         n = _basis_values(xi, h)
-        return (n[..., 0:1] * a[..., 0:2] + n[..., 1:2] * a[..., 2:4]
-                + n[..., 2:3] * b[..., 0:2] + n[..., 3:4] * b[..., 2:4])
+        return (
+            n[..., 0:1] * a[..., 0:2]
+            + n[..., 1:2] * a[..., 2:4]
+            + n[..., 2:3] * b[..., 0:2]
+            + n[..., 3:4] * b[..., 2:4]
+        )
 
     def tip(self, q: Float[Array, " dofs"]) -> Float[Array, " 2"]:
         nodal = self.assemble(q)
@@ -220,5 +247,12 @@ class Beam(eqx.Module):
 
 def _basis_values(xi, h):
     xi = jnp.asarray(xi)
-    return jnp.stack([1 - 3 * xi**2 + 2 * xi**3, h * (xi - 2 * xi**2 + xi**3),
-                      3 * xi**2 - 2 * xi**3, h * (-(xi**2) + xi**3)], axis=-1)
+    return jnp.stack(
+        [
+            1 - 3 * xi**2 + 2 * xi**3,
+            h * (xi - 2 * xi**2 + xi**3),
+            3 * xi**2 - 2 * xi**3,
+            h * (-(xi**2) + xi**3),
+        ],
+        axis=-1,
+    )

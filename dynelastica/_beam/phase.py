@@ -80,7 +80,9 @@ class PhaseKinetics(eqx.Module):
 
 def cell_lengths(beam) -> Float[Array, "elements gauss"]:
     """ℓ_g = w_g h, nm."""
-    return jnp.broadcast_to(beam.mesh.element_length * GAUSS_WEIGHTS, (beam.mesh.elements, GAUSS_WEIGHTS.size))
+    return jnp.broadcast_to(
+        beam.mesh.element_length * GAUSS_WEIGHTS, (beam.mesh.elements, GAUSS_WEIGHTS.size)
+    )
 
 
 def _neighbours(x, pad):
@@ -213,7 +215,9 @@ def update_phase(beam, kinetics: PhaseKinetics, curvature, fraction, dt) -> tupl
     if not isinstance(kinetics.law, AbstractRateIndependentLaw):
         moving = _kinetic_step(beam, kinetics, k, fraction, moment, lo, hi, ell, dt)
         new = jnp.where(jnp.isnan(moving), new, moving)
-    released = jnp.sum(ell * (mixture_energy(bending, curvature, fraction) - mixture_energy(bending, curvature, new)))
+    released = jnp.sum(
+        ell * (mixture_energy(bending, curvature, fraction) - mixture_energy(bending, curvature, new))
+    )
     return new, released
 
 

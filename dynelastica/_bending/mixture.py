@@ -45,6 +45,7 @@ def _moment(k, lam, b, c, a):
     """M ≥ 0 solving (M1) for |κ| = k ≥ 0."""
     upper_l = jnp.where(lam < 1.0, b * k / jnp.maximum(1.0 - lam, 1e-300), jnp.inf)
     upper_h = jnp.where(lam > 0.0, a * c * (k / jnp.maximum(lam, 1e-300)) ** (a - 1.0), jnp.inf)
+
     def newton(_, m):
         step = (_constraint(m, k, lam, b, c, a) - k) / _slope(m, lam, b, c, a)
         return jnp.maximum(m - jnp.where(jnp.isfinite(step), step, 0.0), 0.0)
@@ -65,15 +66,17 @@ def _moment_jvp(primals, tangents):
 
 def mixture_moment(bending, curvature, fraction):
     """M(κ, λ) of (M1), aJ, odd in κ."""
-    m = _moment(jnp.abs(curvature), fraction, bending.bending_stiffness, bending.rippling_prefactor,
-                bending.exponent)
+    m = _moment(
+        jnp.abs(curvature), fraction, bending.bending_stiffness, bending.rippling_prefactor, bending.exponent
+    )
     return jnp.sign(curvature) * m
 
 
 def mixture_energy(bending, curvature, fraction):
     """W(κ, λ) of (M2), aJ/nm."""
-    m = _moment(jnp.abs(curvature), fraction, bending.bending_stiffness, bending.rippling_prefactor,
-                bending.exponent)
+    m = _moment(
+        jnp.abs(curvature), fraction, bending.bending_stiffness, bending.rippling_prefactor, bending.exponent
+    )
     smooth = 0.5 * m**2 / bending.bending_stiffness
     rippled = m * bending.rippled_curvature(m) / bending.exponent  # C κ_H^a = M κ_H / a
     return (1.0 - fraction) * smooth + fraction * rippled

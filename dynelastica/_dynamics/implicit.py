@@ -67,8 +67,11 @@ class _Layout:
         m = self.mask
         outer = m[:, :, None] * m[:, None, :]
         identity = np.eye(4)[None] * (1.0 - m)[:, None, :]
-        return BlockTridiagonal(a.diagonal * outer + identity, a.lower * (m[1:, :, None] * m[:-1, None, :]),
-                                a.upper * (m[:-1, :, None] * m[1:, None, :]))
+        return BlockTridiagonal(
+            a.diagonal * outer + identity,
+            a.lower * (m[1:, :, None] * m[:-1, None, :]),
+            a.upper * (m[:-1, :, None] * m[1:, None, :]),
+        )
 
     def mass(self) -> BlockTridiagonal:
         """The consistent mass matrix (zg) in block form: built once per trace from the mesh's constant
@@ -126,6 +129,7 @@ class _Layout:
         g = jax.lax.map(lambda a: column(*a), (jnp.asarray(seeds), jnp.asarray(eps)))
         g = jnp.moveaxis(g, 0, -1)  # (n, 4 rows, 12)
         index = 4 * color[:, None] + np.arange(4)[None, :]  # seed holding column c of node j
+
         def take(rows, cols):
             return jnp.take_along_axis(rows, jnp.asarray(cols)[:, None, :], axis=2)
 
@@ -140,7 +144,6 @@ class _Residual(eqx.Module):
     v: Array  # ∂g/∂q1, nodal
     merit: Array  # ½|R|² with slope rows divided by the element length
     floor: Array  # roundoff level of ``merit``
-
 
 
 class ImplicitMidpoint(AbstractMechanicalSolver):
@@ -209,8 +212,13 @@ class ImplicitMidpoint(AbstractMechanicalSolver):
                     internal = system.internal_force(q_mid, phase0)
                     m_dq = layout.free(mass.matvec(layout.nodal(dq)))
                     norm2 = m_dq @ dq
-                    g = (system.elastic_energy(q1, phase0) - u0 + internal @ dq) / jnp.where(norm2 > 0, norm2, 1.0)
-                    return jnp.where(norm2 > 0, g, 0.0) if self.energy_conserving else 0.0 * g, (internal, m_dq)
+                    g = (system.elastic_energy(q1, phase0) - u0 + internal @ dq) / jnp.where(
+                        norm2 > 0, norm2, 1.0
+                    )
+                    return jnp.where(norm2 > 0, g, 0.0) if self.energy_conserving else 0.0 * g, (
+                        internal,
+                        m_dq,
+                    )
 
                 if self.energy_conserving:
                     (g, (internal, m_dq)), dg = jax.value_and_grad(gonzalez, has_aux=True)(q1)
@@ -221,15 +229,25 @@ class ImplicitMidpoint(AbstractMechanicalSolver):
                 forces = 2.0 * p0 + h * (internal - g * m_dq + external)
                 r = layout.nodal(c * m_dq - forces) * layout.mask
                 floor = 64.0 * jnp.finfo(float).eps * jnp.max(jnp.abs(layout.nodal(forces) / row_weight))
-                return _Residual(r=r, external=external, g=g, u=layout.nodal(h * m_dq) * layout.mask,
-                                 v=layout.nodal(dg) * layout.mask,
-                                 merit=0.5 * jnp.sum((r / row_weight) ** 2), floor=r.size * floor**2)
+                return _Residual(
+                    r=r,
+                    external=external,
+                    g=g,
+                    u=layout.nodal(h * m_dq) * layout.mask,
+                    v=layout.nodal(dg) * layout.mask,
+                    merit=0.5 * jnp.sum((r / row_weight) ** 2),
+                    floor=r.size * floor**2,
+                )
 
             def factorise(q1, res: _Residual):
                 q_mid = 0.5 * (q0 + q1)
-                jacobian = layout.tangent(q_mid, c + h * res.g, h, phase0)  # h g M inside the modulus (tangent)
+                jacobian = layout.tangent(
+                    q_mid, c + h * res.g, h, phase0
+                )  # h g M inside the modulus (tangent)
                 if system.loads:  # static: a system without loads skips the 12 force evaluations
-                    jacobian = jacobian + (-0.5 * h) * layout.load_jacobian(system, t_mid, q_mid, res.external)
+                    jacobian = jacobian + (-0.5 * h) * layout.load_jacobian(
+                        system, t_mid, q_mid, res.external
+                    )
                 return FACTORISATIONS[self.linear_solver](layout.constrain(jacobian))
 
             def direction(factors, res: _Residual):
@@ -292,12 +310,28 @@ class ImplicitMidpoint(AbstractMechanicalSolver):
             factors = jax.eval_shape(factorise, predictor, first)
             factors = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), factors)
             false = jnp.array(False)
-            init = (predictor, first, jnp.array(0), jnp.array(jnp.inf), false, false, factors, jnp.array(True))
+            init = (
+                predictor,
+                first,
+                jnp.array(0),
+                jnp.array(jnp.inf),
+                false,
+                false,
+                factors,
+                jnp.array(True),
+            )
             q1, res, count, _, converged, bad, _, _ = jax.lax.while_loop(cond, body, init)
             dq = q1 - q0
             p_mid = layout.free(mass.matvec(layout.nodal(dq))) / h
-            return (q1, 2.0 * p_mid - p0, res.external @ dq,  # F_ext(t_mid, q_mid) of the last line search
-                    system.damping * (p_mid @ dq), converged, bad, count)
+            return (
+                q1,
+                2.0 * p_mid - p0,
+                res.external @ dq,  # F_ext(t_mid, q_mid) of the last line search
+                system.damping * (p_mid @ dq),
+                converged,
+                bad,
+                count,
+            )
 
         # A step whose Newton iteration fails (or diverges) is retried as 4, then 16 substeps (one
         # compiled attempt, in loops; level 0 is the step itself). Why: with the energetic law Newton can cycle when a Gauss point sits at
@@ -316,9 +350,16 @@ class ImplicitMidpoint(AbstractMechanicalSolver):
                 q, p, vb, work, damped, ok, bad, count = state
                 q1, p1, dw, dd, c1, b1, n1 = attempt(q, p, vb, t0 + i * h, h)
                 good = c1 & ~b1 & ok
-                return (jnp.where(good, q1, q), jnp.where(good, p1, p), jnp.where(good, (q1 - q) / h, vb),
-                        work + jnp.where(good, dw, 0.0), damped + jnp.where(good, dd, 0.0), good,
-                        bad | b1, count + n1)
+                return (
+                    jnp.where(good, q1, q),
+                    jnp.where(good, p1, p),
+                    jnp.where(good, (q1 - q) / h, vb),
+                    work + jnp.where(good, dw, 0.0),
+                    damped + jnp.where(good, dd, 0.0),
+                    good,
+                    bad | b1,
+                    count + n1,
+                )
 
             start = (q0, p0, v_before, zero, zero, jnp.array(True), jnp.array(False), carry[-1])
             out = jax.lax.fori_loop(0, n, sub, start)
@@ -333,12 +374,21 @@ class ImplicitMidpoint(AbstractMechanicalSolver):
         _, q1, p1, _, work, damped, ok, bad, count = jax.lax.while_loop(again, level, init)
         dq = q1 - q0
         phase1, released = system.update_phase(q1, phase0, h_full)  # exact: U(q1, λ0) − U(q1, λ1)
-        y1 = State(q=q1, p=p1, work=y0.work + work, dissipated=y0.dissipated + damped, phase=phase1,
-                   phase_dissipated=None if phase0 is None else y0.phase_dissipated + released)
+        y1 = State(
+            q=q1,
+            p=p1,
+            work=y0.work + work,
+            dissipated=y0.dissipated + damped,
+            phase=phase1,
+            phase_dissipated=None if phase0 is None else y0.phase_dissipated + released,
+        )
         result = diffrax.RESULTS.where(
-            ok, diffrax.RESULTS.successful,
-            diffrax.RESULTS.where(bad, diffrax.RESULTS.nonlinear_divergence,
-                                  diffrax.RESULTS.nonlinear_max_steps_reached))
+            ok,
+            diffrax.RESULTS.successful,
+            diffrax.RESULTS.where(
+                bad, diffrax.RESULTS.nonlinear_divergence, diffrax.RESULTS.nonlinear_max_steps_reached
+            ),
+        )
         y1 = jax.tree_util.tree_map(lambda new, old: jnp.where(ok, new, old), y1, y0)
         velocities = (jnp.where(ok, dq / h_full, v_last), jnp.where(ok, v_last, v_before))
         return y1, None, dict(y0=y0, y1=y1), (velocities, iterations + count), result

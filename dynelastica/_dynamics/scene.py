@@ -276,8 +276,18 @@ def run_dynamic(scene: Scene) -> DynamicResult:
             "rippled_length": np.asarray(out["rippled_length"])[index],
         }
     static = _static_reference(scene) if scene.path is not None else None
-    return DynamicResult(scene, trajectory, modal, path, float(dt), spec.solver, wall, static, status,
-                         float(beam.mesh.element_length))
+    return DynamicResult(
+        scene,
+        trajectory,
+        modal,
+        path,
+        float(dt),
+        spec.solver,
+        wall,
+        static,
+        status,
+        float(beam.mesh.element_length),
+    )
 
 
 def _lowest_frequency(system: MechanicalSystem) -> float:
@@ -297,7 +307,9 @@ def _static_reference(scene: Scene):
     from .._run import _solve, build_problem
 
     static_scene = dataclasses.replace(scene, mode="static", dynamic=None)
-    return _solve(build_problem(static_scene), material(scene.tube, scene.law, scene.law_parameters), scene.path)
+    return _solve(
+        build_problem(static_scene), material(scene.tube, scene.law, scene.law_parameters), scene.path
+    )
 
 
 def _valid_prefix(trajectory: Trajectory) -> Trajectory:

@@ -76,8 +76,9 @@ def _standard_outputs(system: MechanicalSystem, t, y: State) -> dict[str, Array]
         rippled_length=beam.rippled_length(y.q, y.phase),
     )
     if y.phase is not None:  # boundary dissipation is part of the total, and also kept apart
-        out.update(dissipated=y.dissipated + y.phase_dissipated, phase_dissipated=y.phase_dissipated,
-                   phase=y.phase)
+        out.update(
+            dissipated=y.dissipated + y.phase_dissipated, phase_dissipated=y.phase_dissipated, phase=y.phase
+        )
     return out
 
 

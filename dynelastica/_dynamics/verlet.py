@@ -58,7 +58,13 @@ class VelocityVerlet(AbstractMechanicalSolver):
             internal1 = system.internal_force(q1, phase1)  # the next step's first kick
 
         phase_dissipated = None if y0.phase_dissipated is None else y0.phase_dissipated + released
-        y1 = State(q=q1, p=decay * p1, work=work, dissipated=dissipated, phase=phase1,
-                   phase_dissipated=phase_dissipated)
+        y1 = State(
+            q=q1,
+            p=decay * p1,
+            work=work,
+            dissipated=dissipated,
+            phase=phase1,
+            phase_dissipated=phase_dissipated,
+        )
         dense_info = dict(y0=y0, y1=y1)
         return y1, None, dense_info, (internal1, external1, decay * v1), diffrax.RESULTS.successful

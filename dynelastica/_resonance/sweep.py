@@ -304,7 +304,9 @@ def driven_sweep(
     low, high = _range(frequency_range)
     rate, length = _rate_and_duration(high - low, sweep_rate, duration)
     if isinstance(force_amplitude, bool) or not np.isfinite(float(force_amplitude)):
-        raise DynelasticaError(f"drive force_amplitude must be a finite number (nN/nm); got {force_amplitude!r}")
+        raise DynelasticaError(
+            f"drive force_amplitude must be a finite number (nN/nm); got {force_amplitude!r}"
+        )
     force = float(force_amplitude)
     if start not in ("steady", "given"):
         raise DynelasticaError(f"drive start must be 'steady' or 'given'; got {start!r}")
@@ -326,7 +328,9 @@ def driven_sweep(
             name, solver_object = "implicit", ImplicitMidpoint()
             step = 2 * np.pi / high / IMPLICIT_STEPS_PER_PERIOD if dt is None else float(dt)
         else:
-            raise DynelasticaError(f"drive solver must be 'verlet', 'implicit' or a diffrax solver; got {solver!r}")
+            raise DynelasticaError(
+                f"drive solver must be 'verlet', 'implicit' or a diffrax solver; got {solver!r}"
+            )
     else:
         name, solver_object = type(solver).__name__, solver
         step = 2 * np.pi / high / IMPLICIT_STEPS_PER_PERIOD if dt is None else float(dt)
@@ -347,8 +351,15 @@ def driven_sweep(
             y_start = eqx.tree_at(lambda y: (y.q, y.p), y0, (q, p))
         ts = _save_times(chirp, int(samples_per_cycle))
         trajectory = simulate(
-            driven, y_start, length, save_times=jnp.asarray(ts), solver=solver_object, dt=step,
-            stepsize_controller=stepsize_controller, max_steps=max_steps, progress=progress,
+            driven,
+            y_start,
+            length,
+            save_times=jnp.asarray(ts),
+            solver=solver_object,
+            dt=step,
+            stepsize_controller=stepsize_controller,
+            max_steps=max_steps,
+            progress=progress,
         )
         t = np.asarray(trajectory.time)
         tip = np.asarray(trajectory.outputs["tip_displacement"])[:, 1]
@@ -380,11 +391,27 @@ def driven_sweep(
     else:
         grid, up, down = np.empty(0), np.empty(0), np.empty(0)
     return Sweep(
-        drive_frequency=grid, amplitude_up=up, amplitude_down=down,
-        cycle_frequency_up=fu, cycle_amplitude_up=au, cycle_frequency_down=fd, cycle_amplitude_down=ad,
-        time_up=series["up"][0], tip_up=series["up"][1], time_down=series["down"][0], tip_down=series["down"][1],
-        force_amplitude=force, frequency_range=(low, high), sweep_rate=rate, duration=length, solver=name,
-        dt=step, steps_up=steps["up"], steps_down=steps["down"], wall_time=wall, start=start,
+        drive_frequency=grid,
+        amplitude_up=up,
+        amplitude_down=down,
+        cycle_frequency_up=fu,
+        cycle_amplitude_up=au,
+        cycle_frequency_down=fd,
+        cycle_amplitude_down=ad,
+        time_up=series["up"][0],
+        tip_up=series["up"][1],
+        time_down=series["down"][0],
+        tip_down=series["down"][1],
+        force_amplitude=force,
+        frequency_range=(low, high),
+        sweep_rate=rate,
+        duration=length,
+        solver=name,
+        dt=step,
+        steps_up=steps["up"],
+        steps_down=steps["down"],
+        wall_time=wall,
+        start=start,
         status="complete" if not problems else "; ".join(problems),
     )
 

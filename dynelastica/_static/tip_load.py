@@ -133,9 +133,13 @@ class _Law(eqx.Module):
 
 def _problem(material: QuasiStaticMaterial | _Law, length, angle, direction) -> _Problem:
     scale = material.bending.bending_stiffness / length
-    return _Problem(length, angle, direction,
-                    _normalised_moment(material.retreat_moment, scale),
-                    _normalised_moment(material.advance_moment, scale))
+    return _Problem(
+        length,
+        angle,
+        direction,
+        _normalised_moment(material.retreat_moment, scale),
+        _normalised_moment(material.advance_moment, scale),
+    )
 
 
 def _half(state, ell, alpha, angle, bending, length, rippled: bool):
@@ -157,8 +161,7 @@ def _half(state, ell, alpha, angle, bending, length, rippled: bool):
     if rippled:
         violation = violation + jnp.maximum(-m, 0.0)
     return ell * jnp.stack(
-        [length * kappa, -alpha * jnp.sin(angle - theta), jnp.cos(theta), jnp.sin(theta),
-         violation]
+        [length * kappa, -alpha * jnp.sin(angle - theta), jnp.cos(theta), jnp.sin(theta), violation]
     )
 
 
@@ -167,8 +170,9 @@ def _vector_field(t, state, args):
     del t
     sigma, alpha, angle, bending, length = args
     common = (alpha, angle, bending, length)
-    return jnp.concatenate([_half(state[:5], sigma, *common, True),
-                            _half(state[5:], 1.0 - sigma, *common, False)])
+    return jnp.concatenate(
+        [_half(state[:5], sigma, *common, True), _half(state[5:], 1.0 - sigma, *common, False)]
+    )
 
 
 _TERM = diffrax.ODETerm(_vector_field)
@@ -182,9 +186,16 @@ def _integrate(state0, sigma, alpha, problem: _Problem, bending, steps, adjoint,
     """
     saveat = diffrax.SaveAt(t1=True) if ts is None else diffrax.SaveAt(ts=ts)
     sol = diffrax.diffeqsolve(
-        _TERM, _SOLVER, 0.0, 1.0, 1.0 / steps, state0,
+        _TERM,
+        _SOLVER,
+        0.0,
+        1.0,
+        1.0 / steps,
+        state0,
         args=(sigma, alpha, problem.angle, bending, problem.length),
-        stepsize_controller=diffrax.ConstantStepSize(), saveat=saveat, adjoint=adjoint,
+        stepsize_controller=diffrax.ConstantStepSize(),
+        saveat=saveat,
+        adjoint=adjoint,
         max_steps=steps if isinstance(steps, int) else MAX_STEPS,
         throw=False,  # exactly `steps` steps; the error check would cost a host callback
     )
@@ -211,8 +222,9 @@ def _fischer_burmeister(a, b):
     root = jnp.sqrt(a * a + b * b + _FB_EPS**2)
     total = a + b
     positive = total > 0
-    return jnp.where(positive, (2 * a * b - _FB_EPS**2) / jnp.where(positive, total + root, 1.0),
-                     total - root)
+    return jnp.where(
+        positive, (2 * a * b - _FB_EPS**2) / jnp.where(positive, total + root, 1.0), total - root
+    )
 
 
 def _evaluate(unknowns, params, steps, adjoint):
@@ -261,9 +273,15 @@ def _newton(steps, guess, params):
         lower, upper = jnp.zeros(4), jnp.stack([load, one, pi, load])
     else:
         lower, upper = jnp.zeros(5), jnp.stack([big, one, pi, big, big])
-    sol = optx.root_find(residual, _NEWTON, jnp.clip(guess, lower, upper), args=params,
-                         max_steps=_NEWTON_MAX_STEPS, throw=False,
-                         options=dict(lower=lower, upper=upper))
+    sol = optx.root_find(
+        residual,
+        _NEWTON,
+        jnp.clip(guess, lower, upper),
+        args=params,
+        max_steps=_NEWTON_MAX_STEPS,
+        throw=False,
+        options=dict(lower=lower, upper=upper),
+    )
     outputs = _evaluate(sol.value, params, steps, _FAST)[1]
     return sol.value, outputs, sol.result == optx.RESULTS.successful
 
@@ -334,12 +352,25 @@ def _equilibrium(history, params):
         def push(new, old):
             return tuple(jnp.where(ok, a, b) for a, b in zip((new, *old[:2]), old, strict=True))
 
-        return (jnp.where(ok, lam_try, lam), jnp.where(ok, 2.0 * dlam, 0.5 * dlam),
-                push(x_try, xs), push(u, us), jnp.where(ok, u[1], sigma), attempts + 1,
-                jnp.where(ok, outputs, c[-1]))
+        return (
+            jnp.where(ok, lam_try, lam),
+            jnp.where(ok, 2.0 * dlam, 0.5 * dlam),
+            push(x_try, xs),
+            push(u, us),
+            jnp.where(ok, u[1], sigma),
+            attempts + 1,
+            jnp.where(ok, outputs, c[-1]),
+        )
 
-    init = (jnp.zeros(()), jnp.ones(()), xs, us, sigma_old, jnp.zeros((), int),
-            jnp.full(us[0].shape[:-1] + (6,), jnp.nan))
+    init = (
+        jnp.zeros(()),
+        jnp.ones(()),
+        xs,
+        us,
+        sigma_old,
+        jnp.zeros((), int),
+        jnp.full(us[0].shape[:-1] + (6,), jnp.nan),
+    )
     lam, _, _, us, _, _, outputs = jax.lax.while_loop(cond, body, init)
     reached = lam >= 1.0
     return us[0], outputs, reached.astype(outputs.dtype)
@@ -368,8 +399,7 @@ def _equilibrium_jvp(primals, tangents):
     return (unknowns, outputs, valid), (t_unknowns, t_outputs, jnp.zeros_like(valid))
 
 
-def solve_path(material: QuasiStaticMaterial | _Law, length, angle, loads, direction,
-               steps):
+def solve_path(material: QuasiStaticMaterial | _Law, length, angle, loads, direction, steps):
     """Scan the quasi-static equilibria along ``loads`` (non-dimensional α or δ, signed).
 
     ``direction`` None: ``loads`` are α = PL²/B; otherwise δ = c·(x̃ − 1, ỹ) with c = ``direction``.
@@ -389,8 +419,9 @@ def solve_path(material: QuasiStaticMaterial | _Law, length, angle, loads, direc
         magnitude = jnp.abs(load)
         # Mirror image y → −y: the force direction φ becomes π − φ and the constraint
         # c·(x̃ − 1, ỹ) = δ < 0 becomes (−c_x, c_y)·(x̃ − 1, ỹ) = |δ|.
-        mirrored = None if direction is None else (jnp.where(negative, -1.0, 1.0) * direction[0],
-                                                   direction[1])
+        mirrored = (
+            None if direction is None else (jnp.where(negative, -1.0, 1.0) * direction[0], direction[1])
+        )
         problem = _problem(material, length, jnp.where(negative, jnp.pi - angle, angle), mirrored)
         # After a reset the history restarts from the unloaded, all-smooth state.
         us = tuple(jnp.where(reset, zeros, u) for u in us)
@@ -403,8 +434,9 @@ def solve_path(material: QuasiStaticMaterial | _Law, length, angle, loads, direc
         nan = jnp.where(good, 1.0, jnp.nan)
         tip = outputs[1:5] * jnp.stack([flip, flip, 1.0, flip]) * nan
         sigma = jnp.where(u[1] > _SIGMA_ZERO, u[1], 0.0)
-        out = dict(alpha=flip * outputs[0] * nan, tip=tip, m0=flip * u[0] * nan,
-                   sigma=sigma * nan, converged=good)
+        out = dict(
+            alpha=flip * outputs[0] * nan, tip=tip, m0=flip * u[0] * nan, sigma=sigma * nan, converged=good
+        )
         return ((u, us[0], us[1]), (magnitude, xs[0], xs[1]), u[1], sign), out
 
     carry = ((zeros, zeros, zeros), (zero, zero, zero), zero, zero)
@@ -430,11 +462,20 @@ def profile(material, length, angle, alpha, m0, sigma, steps, nodes: int):
     ts2 = jnp.clip((s - sigma) / (1.0 - sigma), 0.0, 1.0)
     a, bending = jnp.abs(alpha), material.bending
     zero = jnp.zeros(())
-    first = _integrate(_start(jnp.stack([jnp.abs(m0), sigma, zero, zero])), sigma, a, problem,
-                       bending, steps, _FAST, ts=ts1)
+    first = _integrate(
+        _start(jnp.stack([jnp.abs(m0), sigma, zero, zero])), sigma, a, problem, bending, steps, _FAST, ts=ts1
+    )
     boundary = first[-1]
-    second = _integrate(_start(jnp.stack([zero, sigma, boundary[0], boundary[1]])), sigma, a,
-                        problem, bending, steps, _FAST, ts=ts2)
+    second = _integrate(
+        _start(jnp.stack([zero, sigma, boundary[0], boundary[1]])),
+        sigma,
+        a,
+        problem,
+        bending,
+        steps,
+        _FAST,
+        ts=ts2,
+    )
     rippled = s < sigma
     x = jnp.where(rippled, first[:, 2], boundary[2] + second[:, 7])
     y = jnp.where(rippled, first[:, 3], boundary[3] + second[:, 8])
@@ -480,8 +521,7 @@ class TipLoad(AbstractStaticProblem):
             )
         st = self.steps
         if isinstance(st, bool) or not isinstance(st, int) or not 1 <= st <= MAX_STEPS:
-            raise DynelasticaError(
-                f"geometry.steps must be an integer in [1, {MAX_STEPS}]; got {st!r}")
+            raise DynelasticaError(f"geometry.steps must be an integer in [1, {MAX_STEPS}]; got {st!r}")
 
     @property
     def _angle(self):
@@ -499,8 +539,9 @@ class TipLoad(AbstractStaticProblem):
         else:
             loads, direction = path.values / L, (jnp.zeros(()), jnp.ones(()))
         # steps travels as data: every resolution shares one compilation
-        out = _solve_path_jit(_Law.of(material), L, self._angle, loads, direction,
-                              jnp.asarray(self.steps, dtype=float))
+        out = _solve_path_jit(
+            _Law.of(material), L, self._angle, loads, direction, jnp.asarray(self.steps, dtype=float)
+        )
         tip = out["tip"]
         ripples = jnp.isfinite(material.advance_moment)
         sigma = jnp.where(ripples, out["sigma"], 0.0 * out["sigma"])
@@ -515,12 +556,18 @@ class TipLoad(AbstractStaticProblem):
                 "clamp_moment": out["m0"] * force_scale * L,
                 "converged": out["converged"],
             },
-            units={"tip_shortening": "nm", "tip_rotation": "rad", "boundary_arclength": "nm",
-                   "clamp_moment": "aJ", "converged": "-"},
+            units={
+                "tip_shortening": "nm",
+                "tip_rotation": "rad",
+                "boundary_arclength": "nm",
+                "clamp_moment": "aJ",
+                "converged": "-",
+            },
         )
 
-    def shapes(self, material: QuasiStaticMaterial, path: LoadPath, solution: PathSolution,
-               indices, nodes: int = 101) -> Shapes:
+    def shapes(
+        self, material: QuasiStaticMaterial, path: LoadPath, solution: PathSolution, indices, nodes: int = 101
+    ) -> Shapes:
         """Centrelines at ``indices`` (re-integrated from the stored P, M(0), s_b), nm."""
         indices = jnp.asarray(indices)
         L = self.length
@@ -529,8 +576,9 @@ class TipLoad(AbstractStaticProblem):
         m0 = solution.extras["clamp_moment"][indices] / (force_scale * L)
         sigma = solution.extras["boundary_arclength"][indices] / L
 
-        x, y, rippled = _profiles_jit(_Law.of(material), L, self._angle, alpha, m0, sigma,
-                                      jnp.asarray(self.steps, dtype=float), nodes)
+        x, y, rippled = _profiles_jit(
+            _Law.of(material), L, self._angle, alpha, m0, sigma, jnp.asarray(self.steps, dtype=float), nodes
+        )
         return Shapes(path_index=indices, x=x, y=y, rippled=rippled)
 
 
