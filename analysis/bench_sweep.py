@@ -40,10 +40,10 @@ import numpy as np
 from dynelastica import HarmonicBending, PhaseTransformingBending, Tube
 from dynelastica._beam.beam import Beam
 from dynelastica._dynamics.initial import mode_state, transverse_modes
-from dynelastica._dynamics.loads import DistributedForce
+from dynelastica._loads.loads import DistributedForce
 from dynelastica._dynamics.simulate import initial_state, stable_step
 from dynelastica._dynamics.system import MechanicalSystem
-from dynelastica._dynamics.time_functions import Constant
+from dynelastica._loads.time_functions import Constant
 from dynelastica._resonance.sweep import driven_sweep, peak
 
 TUBE = Tube.from_preset("20-walled")

@@ -23,11 +23,11 @@ import pathlib
 import time
 
 import numpy as np
+from dynelastica._dynamics.scene import run_dynamic
 
 import dynelastica as d
 from dynelastica._beam.phase import boundaries
-from dynelastica._dynamics.scene import run_dynamic
-from dynelastica._io import energy_balance
+from dynelastica._dynamics.simulate import energy_balance
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 TUBE = d.Tube.from_preset("20-walled")

@@ -7,8 +7,7 @@ Every check names the offending field and the allowed range. Checks run only on 
 from __future__ import annotations
 
 import math
-
-import jax
+import sys
 
 
 class DynelasticaError(ValueError):
@@ -24,7 +23,8 @@ class SolverError(RuntimeError):
 
 
 def _concrete(value) -> float | None:
-    if isinstance(value, jax.core.Tracer):
+    jax = sys.modules.get("jax")  # no import: this module stays light (the CLI validates before JAX)
+    if jax is not None and isinstance(value, jax.core.Tracer):
         return None
     try:
         return float(value)
@@ -48,3 +48,10 @@ def check_open_interval(field: str, value, low: float, high: float) -> None:
         return
     if not (math.isfinite(v) and low < v < high):
         raise DynelasticaError(f"{field} must lie in the open interval ({low}, {high}); got {v!r}")
+
+
+def check_type(field: str, value, expected: type | tuple[type, ...], description: str) -> None:
+    """Raise a :class:`DynelasticaError` naming ``field`` unless ``value`` is an ``expected`` instance
+    (``description`` says what is wanted, e.g. "a Tube (Tube.from_preset('20-walled'))")."""
+    if not isinstance(value, expected):
+        raise DynelasticaError(f"{field} must be {description}; got {type(value).__name__} {value!r:.60}")

@@ -6,6 +6,7 @@ import pytest
 
 import dynelastica as d
 from dynelastica._beam.beam import Beam
+from dynelastica._beam.supports import Free
 from dynelastica._dynamics.initial import transverse_modes
 
 TUBE = d.Tube.from_preset("20-walled")
@@ -63,7 +64,7 @@ def test_rest_state_is_unstrained_and_rigid_motions_cost_nothing():
     rot = nodal.copy()
     rot[:, 0], rot[:, 1] = c * nodal[:, 0] - s * nodal[:, 1], s * nodal[:, 0] + c * nodal[:, 1]
     rot[:, 2], rot[:, 3] = c * nodal[:, 2] - s * nodal[:, 3], s * nodal[:, 2] + c * nodal[:, 3]
-    free_all = Beam(beam.mesh, law, beam.mass_per_length, beam.axial_stiffness, relaxed=True, fixed=())
+    free_all = Beam(beam.mesh, law, beam.mass_per_length, beam.axial_stiffness, relaxed=True, support=Free())
     strain, curvature = free_all.strains(free_all.coordinates(jax.numpy.asarray(rot)))
     assert np.max(np.abs(strain)) < 1e-14 and np.max(np.abs(curvature)) < 1e-14
 

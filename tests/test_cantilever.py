@@ -7,7 +7,7 @@ from helpers import ReferenceLaw
 from scipy.integrate import solve_ivp
 
 import dynelastica as d
-from dynelastica._run import _solve
+from dynelastica._scene.run_static import solve_static as _solve
 
 TUBE = d.Tube.from_preset("20-walled")
 ELL = 112.0

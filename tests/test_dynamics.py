@@ -9,11 +9,16 @@ from dynelastica._beam.beam import Beam
 from dynelastica._beam.modal import modal_analysis
 from dynelastica._dynamics.implicit import ImplicitMidpoint
 from dynelastica._dynamics.initial import mode_state, transverse_modes
-from dynelastica._dynamics.loads import DistributedForce, NodalForce
-from dynelastica._dynamics.simulate import STABILITY_FRACTION, initial_state, simulate, stable_step
+from dynelastica._dynamics.simulate import (
+    STABILITY_FRACTION,
+    energy_balance,
+    initial_state,
+    simulate,
+    stable_step,
+)
 from dynelastica._dynamics.system import MechanicalSystem
-from dynelastica._dynamics.time_functions import Harmonic, PiecewiseLinear
-from dynelastica._io import energy_balance
+from dynelastica._loads.loads import DistributedForce, NodalForce
+from dynelastica._loads.time_functions import Harmonic, PiecewiseLinear
 from dynelastica._resonance.signal import zero_crossing_frequency
 
 TUBE = d.Tube.from_preset("20-walled")
@@ -109,11 +114,12 @@ def test_divergent_run_reports_where_and_keeps_the_valid_part():
     dt = 2.2 * stable_step(system, 1.0) / 2.0  # 10% above the Verlet limit 2/ω_max
     y0 = initial_state(system, mode_state(b, 1, 1.0))
     traj = simulate(system, y0, 200000.0, dt=dt, saves=2001, progress=False)
-    from dynelastica._dynamics.scene import _status, _valid_prefix
+    from dynelastica._scene.run_dynamic import trajectory_status, valid_prefix
 
-    status = _status(traj, 200000.0, dt)
-    assert status.startswith("failed: the integration diverged") and "t = " in status and "step" in status
-    valid = _valid_prefix(traj)
+    status, message = trajectory_status(traj, 200000.0, dt)
+    assert status == "diverged" and message.startswith("the integration diverged")
+    assert "t = " in message and "step" in message
+    valid = valid_prefix(traj)
     assert 0 < len(valid.time) < 2001
     assert np.all(np.isfinite(np.asarray(valid.outputs["elastic"])))
 
@@ -122,10 +128,10 @@ def test_max_steps_exhausted_names_the_time():
     b = beam(elements=4)
     system = MechanicalSystem(b)
     traj = simulate(system, initial_state(system), 1000.0, dt=0.1, max_steps=100, saves=11, progress=False)
-    from dynelastica._dynamics.scene import _status
+    from dynelastica._scene.run_dynamic import trajectory_status
 
-    status = _status(traj, 1000.0, 0.1)
-    assert "max_steps (100)" in status and "t = 10 ps" in status
+    status, message = trajectory_status(traj, 1000.0, 0.1)
+    assert status == "failed" and "max_steps (100)" in message and "t = 10 ps" in message
 
 
 def test_large_tip_rotation_settles_on_the_elastica():

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import dynelastica as d
-from dynelastica._run import _solve
+from dynelastica._scene.run_static import solve_static as _solve
 from dynelastica._static import _elastica
 from dynelastica._static.forest import Forest, lattice_sites
 

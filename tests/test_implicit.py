@@ -19,9 +19,10 @@ from dynelastica import HarmonicBending, PhaseTransformingBending, Tube
 from dynelastica._beam.beam import Beam
 from dynelastica._beam.modal import stiffness_matrix
 from dynelastica._dynamics.banded import BlockTridiagonal, solve_block_tridiagonal
-from dynelastica._dynamics.implicit import ImplicitMidpoint, _Layout
+from dynelastica._dynamics.implicit import ImplicitMidpoint
+from dynelastica._dynamics.layout import NodalLayout
 from dynelastica._dynamics.initial import mode_state, transverse_modes
-from dynelastica._dynamics.loads import (
+from dynelastica._loads.loads import (
     NodeSpring,
     PointForceAtAbscissa,
     PrescribedDeflectionAtAbscissa,
@@ -29,7 +30,7 @@ from dynelastica._dynamics.loads import (
 )
 from dynelastica._dynamics.simulate import initial_state, simulate
 from dynelastica._dynamics.system import MechanicalSystem
-from dynelastica._dynamics.time_functions import PiecewiseLinear
+from dynelastica._loads.time_functions import PiecewiseLinear
 
 TUBE = Tube.from_preset("20-walled")
 
@@ -78,7 +79,7 @@ def test_banded_stiffness_and_mass_match_dense():
         axis=-1,
     )
     q = beam.coordinates(jnp.asarray(nodal))
-    layout = _Layout(beam)
+    layout = NodalLayout(beam)
     free = np.flatnonzero(layout.mask.ravel())
     k = np.asarray(layout.constrain(layout.stiffness(q)).dense())[np.ix_(free, free)]
     k_ref = np.asarray(jax.jit(stiffness_matrix)(beam, q))

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import dynelastica as d
-from dynelastica._dynamics.scene import run_dynamic
-from dynelastica._io import energy_balance
+from dynelastica._dynamics.simulate import energy_balance
+from dynelastica._scene.run_dynamic import run_dynamic
 
 SCENE = """
 mode = "dynamic"

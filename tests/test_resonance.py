@@ -12,10 +12,10 @@ import pytest
 from helpers import single_mode_frequency_ratio
 
 import dynelastica as d
-from dynelastica._dynamics.scene import build
 from dynelastica._resonance.backbone import backbone, branch, shooting_problem
+from dynelastica._resonance.reference import euler_bernoulli_frequency, rippling_amplitude
 from dynelastica._resonance.ringdown import ring_down_curve
-from dynelastica._resonance.scene import euler_bernoulli_frequency, rippling_amplitude
+from dynelastica._scene.run_dynamic import build
 
 SCENE = """
 mode = "dynamic"
@@ -50,7 +50,7 @@ def test_small_amplitude_backbone_is_euler_bernoulli():
     system, shoot = problem("harmonic")
     bb = backbone(system, [0.5, 1.0], problem=shoot, progress=False)
     assert bb.converged.all()
-    exact = euler_bernoulli_frequency(scene())
+    exact = euler_bernoulli_frequency(scene().tube, scene().geometry["length"])
     # measured: 2.1e-6 (the 8-element mesh) + 4e-7 (geometric hardening ∝ A², 1.7e-6 at 2 nm)
     assert np.max(np.abs(bb.angular_frequency / exact - 1)) < 1e-5
     # the orbit's amplitude is the largest tip displacement over the cycle: the requested one
@@ -71,7 +71,7 @@ def test_harmonic_backbone_hardens_with_amplitude_squared():
 def test_energetic_backbone_departs_where_the_root_reaches_M0():
     system, shoot = problem("energetic")
     harmonic_system, harmonic_shoot = problem("harmonic")
-    a0 = rippling_amplitude(system, scene("energetic"))
+    a0 = rippling_amplitude(system)
     # first Gauss point (s = 0.11 h) of the linear first mode: 18.74 nm; the continuum root, 18.50
     assert 18.0 < a0 < 19.5
     amplitudes = [0.96 * a0, 1.014 * a0]
@@ -218,7 +218,7 @@ def test_energetic_branch_passes_its_first_fold():
         )
     )
     system, _, _ = build(four)
-    a0 = rippling_amplitude(system, four)
+    a0 = rippling_amplitude(system)
     path = branch(system, (1.02 * a0, 1.04 * a0), max_points=9, progress=False)
     assert path.converged.all()
     assert np.all(path.residual < 1e-8)  # measured ≤ 5e-12

@@ -14,10 +14,10 @@ import pytest
 import dynelastica as d
 from dynelastica._beam.beam import Beam
 from dynelastica._dynamics.initial import transverse_modes
-from dynelastica._dynamics.loads import DistributedForce
 from dynelastica._dynamics.simulate import _integrate, initial_state
 from dynelastica._dynamics.system import MechanicalSystem
-from dynelastica._dynamics.time_functions import Chirp, Constant
+from dynelastica._loads.loads import DistributedForce
+from dynelastica._loads.time_functions import Chirp, Constant
 from dynelastica._resonance.sweep import Sweep, cycle_amplitudes, driven_sweep, peak
 
 TUBE = d.Tube.from_preset("20-walled")

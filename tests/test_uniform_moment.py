@@ -5,7 +5,7 @@ import pytest
 from helpers import ReferenceLaw
 
 import dynelastica as d
-from dynelastica._run import _solve
+from dynelastica._scene.run_static import solve_static as _solve
 
 TUBE = d.Tube.from_preset("20-walled")
 REF = ReferenceLaw("20-walled")

@@ -23,14 +23,12 @@ from .._custom_types import Scalar
 from .._errors import DynelasticaError
 from .._tube import Tube
 from .mesh import GAUSS_WEIGHTS, GAUSS_XI, HermiteMesh, hermite_basis
-
-#: DOFs fixed by a clamp at s = 0 with its tangent along +x: x_0, y_0 and y'_0 (x'_0 stays free so
-#: that the axial strain at the clamp is not constrained).
-CLAMP_DOFS = (0, 1, 3)
+from .supports import AbstractSupport, Clamped
 
 
 class Beam(eqx.Module):
-    """A tube discretised into Hermite elements, clamped at s = 0 along +x, free at s = L.
+    """A tube discretised into Hermite elements, held at s = 0 by ``support`` (default clamped along
+    +x), free at s = L.
 
     Attributes:
         mesh: the mesh (reference length nm, element count).
@@ -39,7 +37,8 @@ class Beam(eqx.Module):
             no phase state needed) instead of w itself.
         mass_per_length: ρA, zg/nm.
         axial_stiffness: EA, nN.
-        fixed: indices of the DOFs held by the boundary conditions (static).
+        support: the boundary condition at s = 0 (:class:`Clamped`, :class:`SymmetryPlane`, …);
+            ``fixed`` lists the DOFs it holds.
     """
 
     mesh: HermiteMesh
@@ -47,7 +46,7 @@ class Beam(eqx.Module):
     mass_per_length: Scalar
     axial_stiffness: Scalar
     relaxed: bool = eqx.field(static=True)
-    fixed: tuple[int, ...] = eqx.field(static=True)
+    support: AbstractSupport = eqx.field(static=True)
 
     def __init__(
         self,
@@ -56,16 +55,32 @@ class Beam(eqx.Module):
         mass_per_length,
         axial_stiffness,
         relaxed: bool = False,
-        fixed: tuple[int, ...] = CLAMP_DOFS,
+        support: AbstractSupport | None = None,
     ):
+        if not isinstance(mesh, HermiteMesh):
+            raise DynelasticaError(f"Beam: mesh must be a HermiteMesh; got {type(mesh).__name__}")
+        if not isinstance(bending, AbstractBendingLaw):
+            raise DynelasticaError(
+                f"Beam: bending must be a bending law (HarmonicBending, PhaseTransformingBending); "
+                f"got {type(bending).__name__}"
+            )
+        support = Clamped() if support is None else support
+        if not isinstance(support, AbstractSupport):
+            raise DynelasticaError(
+                f"Beam: support must be a boundary condition (Clamped, SymmetryPlane, Free); "
+                f"got {type(support).__name__}"
+            )
         self.mesh = mesh
         self.bending = bending
         self.mass_per_length = jnp.asarray(mass_per_length, dtype=float)
         self.axial_stiffness = jnp.asarray(axial_stiffness, dtype=float)
         self.relaxed = relaxed
-        self.fixed = tuple(sorted(int(i) for i in fixed))
-        if any(not 0 <= i < 4 for i in self.fixed):
-            raise DynelasticaError("only DOFs of the first node (0–3) can be fixed")
+        self.support = support
+
+    @property
+    def fixed(self) -> tuple[int, ...]:
+        """DOFs of node 0 held by the support, ascending."""
+        return tuple(sorted(self.support.fixed_dofs))
 
     @classmethod
     def from_tube(
@@ -75,17 +90,17 @@ class Beam(eqx.Module):
         length: float,
         elements: int,
         relaxed: bool = False,
-        fixed: tuple[int, ...] = CLAMP_DOFS,
+        support: AbstractSupport | None = None,
     ) -> Beam:
-        """A beam of ``length`` nm made of ``tube`` (ρA and EA from its walls), clamped at s = 0 by
-        default (``fixed``: DOFs of node 0 held at their reference value)."""
+        """A beam of ``length`` nm made of ``tube`` (ρA and EA from its walls), held at s = 0 by
+        ``support`` (default :class:`Clamped`)."""
         return cls(
             HermiteMesh(length, elements),
             bending,
             tube.mass_per_length,
             tube.axial_stiffness,
             relaxed=relaxed,
-            fixed=fixed,
+            support=support,
         )
 
     # --- coordinates --------------------------------------------------------------------------

@@ -174,3 +174,15 @@ def simulate(
     return Trajectory(
         time=saved_ts[:n], outputs=ys, final=final, final_time=final_time, steps=steps, result=result
     )
+
+
+def energy_balance(outputs) -> np.ndarray:
+    """KE + U + D − W minus its initial value, aJ, per save (zero for an exact integration):
+    the energy audit of a :class:`Trajectory`'s ``outputs``."""
+    total = (
+        np.asarray(outputs["kinetic"])
+        + np.asarray(outputs["elastic"])
+        + np.asarray(outputs["dissipated"])
+        - np.asarray(outputs["external_work"])
+    )
+    return total - total[0] if total.size else total

@@ -31,7 +31,9 @@ from .._beam.phase import PhaseKinetics, update_phase
 from .._bending.phase_transforming import PhaseTransformingBending
 from .._custom_types import Scalar
 from .._errors import DynelasticaError
-from .loads import AbstractLoad
+from .._loads.loads import AbstractLoad
+from .banded import BlockThomas
+from .layout import NodalLayout
 
 #: meshes above this many elements solve M⁻¹p by block Thomas (see MechanicalSystem.__init__)
 BANDED_MASS_ELEMENTS = 64
@@ -83,10 +85,7 @@ class MechanicalSystem(eqx.Module):
         # per Verlet step (analysis/bench_dynamics.py --steps-cost) at 128 elements 156 µs dense
         # against 61 µs banded (two products per step and the cache), hence the switch above 64.
         if beam.mesh.elements > BANDED_MASS_ELEMENTS:
-            from .banded import BlockThomas
-            from .implicit import _Layout
-
-            layout = _Layout(beam)
+            layout = NodalLayout(beam)
             self.inverse_mass, self.mass_factors = None, BlockThomas(layout.constrain(layout.mass()))
         else:
             self.inverse_mass, self.mass_factors = jnp.linalg.inv(beam.mass_matrix()), None
@@ -94,9 +93,7 @@ class MechanicalSystem(eqx.Module):
     def velocity(self, p):
         if self.mass_factors is None:
             return self.inverse_mass @ p
-        from .implicit import _Layout
-
-        layout = _Layout(self.beam)
+        layout = NodalLayout(self.beam)
         return layout.free(self.mass_factors.solve(layout.nodal(p)))
 
     def internal_force(self, q, phase=None):

@@ -36,11 +36,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._dynamics.implicit import ImplicitMidpoint
-from .._dynamics.loads import DistributedForce
 from .._dynamics.simulate import MAX_STEPS, simulate, stable_step
 from .._dynamics.system import MechanicalSystem, State
-from .._dynamics.time_functions import Chirp, Constant
 from .._errors import DynelasticaError, check_positive
+from .._loads.loads import DistributedForce
+from .._loads.time_functions import Chirp, Constant
 
 #: Verlet's default step as a fraction of its stability limit 2/ω_max (simulate's default is 0.5): the
 #: peaks are those at 0.5 to < 5e-5 of ω_1 and the sweep costs 1.6× less (docs/benchmarks.md).

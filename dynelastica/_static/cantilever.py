@@ -12,6 +12,10 @@ from . import _monge
 from .base import AbstractStaticProblem, PathSolution, Shapes
 
 _CONTROLS = ("force", "deflection")
+_MONGE_HINT = (
+    "the slope at the load point reaches vertical (sin θ = 1), beyond which the Monge "
+    "form (eq. (13)) has no solution; lower the largest force or deflection"
+)
 
 
 def _check_control(problem: str, control: str) -> None:
@@ -42,6 +46,12 @@ class Cantilever(AbstractStaticProblem):
     Force control prescribes F (nN); deflection control prescribes y(ℓ) (nm). Solutions exist while
     sin θ(ℓ) < 1; beyond that the force has no Monge equilibrium and NaN is returned for that point.
     """
+
+    scene_name = "cantilever"
+    geometry_keys = ("load_at", "length")
+    required_keys = ("load_at",)
+    path_controls = _CONTROLS
+    failure_hint = _MONGE_HINT
 
     load_at: Scalar
     length: Scalar
@@ -88,6 +98,12 @@ class ThreePoint(AbstractStaticProblem):
     Paths prescribe the TOTAL central force 2F (nN) or the central deflection relative to the
     supports (nm); reported forces are totals and rippled lengths cover the whole tube.
     """
+
+    scene_name = "three-point"
+    geometry_keys = ("load_at", "length")
+    required_keys = ("load_at",)
+    path_controls = _CONTROLS
+    failure_hint = _MONGE_HINT
 
     load_at: Scalar
     length: Scalar

@@ -60,6 +60,11 @@ class Forest(AbstractStaticProblem):
     The path prescribes the penetration d (control ``deflection``, nm), at most ``max_penetration``.
     """
 
+    scene_name = "forest"
+    geometry_keys = ("length", "density", "half_angle", "apex_offset", "rotation")
+    #: ``penetration`` is the scene's alias of ``deflection``
+    path_controls = ("deflection", "penetration")
+
     length: float = eqx.field(static=True)
     density: float = eqx.field(static=True)
     half_angle: float = eqx.field(static=True)
@@ -88,6 +93,22 @@ class Forest(AbstractStaticProblem):
         self.rotation = float(rotation)
         self.max_penetration = float(length if max_penetration is None else max_penetration)
         check_positive("forest max_penetration", self.max_penetration, unit="nm")
+
+    @classmethod
+    def from_tables(cls, geometry, path=None):
+        """Scene units: ``density`` in tubes/µm²; the solved tubes reach the path's largest penetration."""
+        g = dict(geometry)
+        kwargs = dict(
+            length=g.get("length", 500.0),
+            density=g.get("density", 200.0) * 1e-6,
+            half_angle=g.get("half_angle", 30.0),
+            rotation=g.get("rotation", 0.0),
+        )
+        if "apex_offset" in g:
+            kwargs["apex_offset"] = tuple(float(v) for v in g["apex_offset"])
+        if path is not None:
+            kwargs["max_penetration"] = max(float(np.max(np.asarray(path.values))), 1e-9)
+        return cls(**kwargs)
 
     def tubes(self):
         """(positions, ρ, face) of the tubes the pyramid touches up to ``max_penetration`` (nm)."""

@@ -501,6 +501,11 @@ class TipLoad(AbstractStaticProblem):
     ``converged``. Points where Newton did not converge are NaN.
     """
 
+    scene_name = "tip-load"
+    geometry_keys = ("length", "load_angle")
+    required_keys = ("length",)
+    path_controls = _CONTROLS
+
     length: Scalar
     load_angle: Scalar
     steps: int = eqx.field(static=True)

@@ -100,6 +100,10 @@ class UniformMoment(AbstractStaticProblem):
     held fixed with its tangent along x.
     """
 
+    scene_name = "uniform-moment"
+    geometry_keys = ("length",)
+    path_controls = _CONTROLS
+
     length: Scalar
 
     def __init__(self, length: ScalarLike = 100.0):

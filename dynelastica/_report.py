@@ -1,0 +1,139 @@
+"""Plain-text summaries of results: what ``dynelastica run`` prints, and ``dynelastica.summary`` for
+scripts and notebooks. Missing values (NaN) are written as "not found", never dropped."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._dynamics.simulate import energy_balance
+from ._resonance.sweep import peak
+from ._results.dynamic import DynamicResult
+from ._results.resonance import ResonanceResult
+from ._results.static import StaticResult, StudyResult
+from ._status import Status
+
+MHZ = 1e6 / (2 * np.pi)  # rad/ps → MHz
+
+
+def _mhz(omega: float, width: int) -> str:
+    return f"{omega * MHZ:{width}.4f}" if np.isfinite(omega) else f"{'not found':>{width}}"
+
+
+def _resonance_table(result: ResonanceResult) -> list[str]:
+    harmonic = result.harmonic
+    head = f"{'amplitude nm':>12} {'frequency MHz':>14} {'B_eff/B':>9}"
+    head += f" {'harmonic MHz':>13}" if harmonic is not None else ""
+    head += f" {'damping ζ':>10}" if result.damping_ratio is not None else ""
+    lines = [head + "  method"]
+    for k, (a, w) in enumerate(zip(result.amplitude, result.angular_frequency, strict=False)):
+        ratio = result.stiffness_ratio[k]
+        row = f"{a:12.3f} {_mhz(w, 14)} " + (f"{ratio:9.5f}" if np.isfinite(ratio) else f"{'–':>9}")
+        if harmonic is not None:
+            row += " " + _mhz(harmonic.angular_frequency[k], 13)
+        if result.damping_ratio is not None:
+            row += f" {result.damping_ratio[k]:10.3e}"
+        lines.append(row + f"  {result.point_method[k]}")
+    return lines
+
+
+def _resonance(result: ResonanceResult) -> list[str]:
+    lines = [
+        f"linear frequency {result.linear_angular_frequency * MHZ:.4f} MHz "
+        f"(Euler–Bernoulli {result.euler_bernoulli * MHZ:.4f} MHz)"
+        + (f"; method {result.method}" if result.method else "")
+        + f"; {result.wall_time:.1f} s"
+    ]
+    if np.isfinite(result.rippling_amplitude):
+        lines.append(f"rippling starts at a tip amplitude of {result.rippling_amplitude:.2f} nm (first mode)")
+    if result.amplitude.size:
+        lines += _resonance_table(result)
+    if result.bias is not None:
+        lines.append(f"{'bias nN/nm':>11} {'tip nm':>9} {'frequency MHz':>14}")
+        for b, y, w in zip(result.bias, result.bias_deflection, result.bias_angular_frequency, strict=False):
+            lines.append(f"{b:11.4g} {y:9.3f} {_mhz(w, 14)}")
+    if result.sweep is not None:
+        (wu, au), (wd, ad) = peak(result.sweep)
+        lines.append(
+            f"sweep peaks: up {wu * MHZ:.4f} MHz at {au:.3f} nm, down {wd * MHZ:.4f} MHz at {ad:.3f} nm"
+        )
+    return lines
+
+
+def _dynamic(result: DynamicResult) -> list[str]:
+    traj = result.trajectory
+    out = traj.outputs
+    lines = [
+        f"{int(traj.steps)} steps of {result.dt:.4g} ps ({result.solver}) to t = "
+        f"{float(traj.final_time):.6g} ps in {result.wall_time:.2f} s"
+    ]
+    energy = np.asarray(out["kinetic"]) + np.asarray(out["elastic"])
+    if energy.size:
+        imbalance = np.max(np.abs(energy_balance(out))) / max(np.max(np.abs(energy)), 1e-300)
+        lines.append(f"energy audit: max |KE + U + D - W - E0| / max(KE + U) = {imbalance:.3e}")
+    if result.modal_angular_frequency is not None:
+        freqs = ", ".join(f"{w:.6g}" for w in result.modal_angular_frequency)
+        mhz = ", ".join(f"{w * MHZ:.4g}" for w in result.modal_angular_frequency)
+        lines.append(f"modal angular frequencies (rad/ps): {freqs}  [= {mhz} MHz]")
+    if result.path is not None and result.static is not None and len(result.path["force"]):
+        p, st = result.path, result.static
+        n = len(p["force"])
+        peak_deflection = max(float(np.nanmax(np.abs(np.asarray(st.deflection[:n])))), 1e-300)
+        dev = np.max(np.abs(p["deflection"] - np.asarray(st.deflection[:n]))) / peak_deflection
+        lines.append(
+            f"path: largest deviation of the deflection from the static solution: {dev:.3e} of its peak"
+        )
+    return lines
+
+
+def _study(result: StudyResult) -> list[str]:
+    lines = [f"{'tube':>10} {'half-span nm':>12} {'nucleation δ/ℓ':>15} {'F/F_harm at end':>16}"]
+    for e in result.entries:
+        lines.append(
+            f"{e.tube.name:>10} {e.half_span:12.1f} {e.nucleation_deflection / e.half_span:15.4f} "
+            f"{e.force_ratio[-1]:16.4f}"
+        )
+    return lines
+
+
+def _static(result: StaticResult) -> list[str]:
+    sol, lines = result.solution, []
+    if not len(sol.force):
+        return lines
+    if "moment" in sol.extras:  # a moment-controlled problem (uniform moment)
+        k = int(np.argmax(np.abs(np.asarray(sol.extras["moment"]))))
+        lines.append(
+            f"largest moment {float(sol.extras['moment'][k]):.6g} aJ at mean curvature "
+            f"{float(sol.extras['curvature'][k]):.6g} 1/nm"
+        )
+    else:
+        k = int(np.argmax(np.abs(np.asarray(sol.force))))
+        lines.append(
+            f"largest force {float(sol.force[k]):.6g} nN at deflection {float(sol.deflection[k]):.6g} nm"
+        )
+    lines.append(f"largest rippled length {float(np.max(sol.rippled_length)):.6g} nm")
+    return lines
+
+
+_SUMMARIES = (
+    (ResonanceResult, _resonance),
+    (DynamicResult, _dynamic),
+    (StudyResult, _study),
+    (StaticResult, _static),
+)
+
+
+def summary(result) -> list[str]:
+    """The lines ``dynelastica run`` prints for ``result``: what was solved, the key numbers, and the
+    status when it is not ``complete``."""
+    scene = result.scene
+    lines = [
+        f"problem {scene.problem}, law {scene.law}, mode {scene.mode}"
+        + (f", tube {scene.tube.name}" if scene.tube else "")
+    ]
+    for cls, lines_of in _SUMMARIES:
+        if isinstance(result, cls):
+            lines += lines_of(result)
+            break
+    if result.status is not Status.COMPLETE:
+        lines.append(f"status: {result.status.value}: {result.message}")
+    return lines

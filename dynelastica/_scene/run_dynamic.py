@@ -1,0 +1,190 @@
+"""Dynamic scenes: build the problem's beam, loads and initial state, run, and collect the results
+(docs/scenes.md, "Dynamic scenes"). Never raises on a failed integration: ``status`` says where."""
+
+from __future__ import annotations
+
+import time
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._dynamics.build import law_kinetics
+from .._dynamics.initial import mode_state, static_equilibrium, transverse_modes
+from .._dynamics.problems import PathReader
+from .._dynamics.simulate import MAX_STEPS, Trajectory, initial_state, simulate
+from .._dynamics.solvers import default_step, solver_from_name
+from .._dynamics.system import MechanicalSystem, State
+from .._loads.loads import DistributedForce
+from .._loads.time_functions import Harmonic, PiecewiseLinear
+from .._material import material
+from .._results.dynamic import DynamicResult
+from .._status import Status
+from .registry import dynamic_problem
+from .run_static import solve_static
+from .schema import Scene
+
+
+class SceneOutputs(eqx.Module):
+    """What a dynamic scene saves beyond the standard outputs: the whole tube's rippled length (both
+    halves of a three-point model) and the path quantities."""
+
+    reader: PathReader | None
+    factor: float = eqx.field(static=True)
+
+    def __call__(self, system, t, y):
+        out = {"rippled_length": self.factor * system.beam.rippled_length(y.q, y.phase)}
+        if self.reader is not None:
+            force, deflection = self.reader(system, t, y)
+            out.update(path_force=force, path_deflection=deflection)
+        return out
+
+
+def _distributed(scene: Scene) -> list[DistributedForce]:
+    spec = scene.dynamic
+    dl = spec.distributed
+    if dl is None:
+        return []
+    magnitude = (
+        PiecewiseLinear.path(dl.magnitude, spec.duration)
+        if dl.magnitude is not None
+        else Harmonic(dl.amplitude, dl.angular_frequency, dl.phase, dl.offset)
+    )
+    return [DistributedForce(dl.direction, magnitude)]
+
+
+def build(scene: Scene) -> tuple[MechanicalSystem, State, SceneOutputs]:
+    """(system, initial state, outputs) of a dynamic scene."""
+    spec = scene.dynamic
+    problem = dynamic_problem(scene)
+    kinetics = law_kinetics(scene.law, scene.law_parameters, scene.kinetics.get("nucleation"))
+    beam = problem.beam(scene.tube, scene.law, spec.elements, phase_state=kinetics is not None)
+    loads, reader = _distributed(scene), None
+    if scene.path is not None:
+        path_loads, reader = problem.path_loads(beam, scene.path, spec.duration, spec.contact_stiffness)
+        loads += path_loads
+    system = MechanicalSystem(beam, loads, spec.damping, kinetics)
+    if spec.initial_shape == "mode":
+        q0 = mode_state(beam, spec.initial_mode, spec.tip_amplitude)
+    elif spec.initial_shape == "static":
+        q0 = static_equilibrium(system, 0.0)
+    else:
+        q0 = beam.rest()
+    return system, initial_state(system, q0), SceneOutputs(reader, problem.rippled_factor)
+
+
+def run_dynamic(scene: Scene) -> DynamicResult:
+    """Run a dynamic scene (never raises on a failed integration: ``status`` says where it stopped)."""
+    spec = scene.dynamic
+    system, y0, outputs = build(scene)
+    saves = np.linspace(0.0, spec.duration, spec.saves)
+    if scene.path is not None:
+        saves = np.union1d(saves, np.linspace(0.0, spec.duration, len(scene.path)))
+    solver, controller = solver_from_name(
+        spec.solver, phase_state=system.kinetics is not None, rtol=spec.rtol, atol=spec.atol
+    )
+    dt = spec.dt if spec.dt is not None else default_step(solver, system)
+    start = time.perf_counter()
+    trajectory = simulate(
+        system,
+        y0,
+        spec.duration,
+        save_times=jnp.asarray(saves),
+        solver=solver,
+        dt=dt,
+        stepsize_controller=controller,
+        max_steps=spec.max_steps or MAX_STEPS,
+        progress=spec.progress,
+        outputs=outputs,
+    )
+    jax.block_until_ready(trajectory)
+    wall = time.perf_counter() - start
+    status, message = trajectory_status(trajectory, spec.duration, dt)
+    trajectory = valid_prefix(trajectory)
+    modal = None
+    if spec.modes:
+        q_modal = y0.q if spec.initial_shape != "mode" else system.beam.rest()
+        modal = np.asarray(transverse_modes(system.beam, q_modal, spec.modes)[0])
+    path = _path_points(scene, trajectory) if scene.path is not None else None
+    static = _static_reference(scene) if scene.path is not None else None
+    return DynamicResult(
+        scene,
+        trajectory,
+        modal,
+        path,
+        float(dt),
+        spec.solver,
+        wall,
+        static,
+        status,
+        message,
+        float(system.beam.mesh.element_length),
+    )
+
+
+def _path_points(scene: Scene, trajectory: Trajectory) -> dict[str, np.ndarray]:
+    """The saved quantities at the times the load passes the path points."""
+    t_path = np.linspace(0.0, scene.dynamic.duration, len(scene.path))
+    index = np.searchsorted(np.asarray(trajectory.time), t_path)
+    index = index[index < len(trajectory.time)]
+    out = trajectory.outputs
+    return {
+        "time": np.asarray(trajectory.time)[index],
+        "force": np.asarray(out["path_force"])[index],
+        "deflection": np.asarray(out["path_deflection"])[index],
+        "rippled_length": np.asarray(out["rippled_length"])[index],
+    }
+
+
+def _static_reference(scene: Scene):
+    """The static (rate → 0) solution of the same path: what a slow enough run must reproduce."""
+    reference = dynamic_problem(scene).static_problem()
+    return solve_static(reference, material(scene.tube, scene.law, scene.law_parameters), scene.path)
+
+
+def valid_prefix(trajectory: Trajectory) -> Trajectory:
+    """The saves before the first non-finite one (a diverged run keeps what it computed)."""
+    bad = np.zeros(len(trajectory.time), dtype=bool)
+    for value in trajectory.outputs.values():
+        value = np.asarray(value)
+        bad |= ~np.isfinite(value.reshape(value.shape[0], -1)).all(axis=1)
+    if not bad.any():
+        return trajectory
+    n = int(np.argmax(bad))
+    outputs = {k: v[:n] for k, v in trajectory.outputs.items()}
+    return Trajectory(
+        trajectory.time[:n],
+        outputs,
+        trajectory.final,
+        trajectory.final_time,
+        trajectory.steps,
+        trajectory.result,
+    )
+
+
+def trajectory_status(trajectory: Trajectory, duration: float, dt: float) -> tuple[Status, str]:
+    """(status, message) of a finished integration: where and why it stopped, with a remedy."""
+    reached = float(trajectory.final_time)
+    steps = int(trajectory.steps)
+    finite = np.all([np.all(np.isfinite(np.asarray(v))) for v in trajectory.outputs.values()])
+    if trajectory.result == diffrax.RESULTS.max_steps_reached:
+        return Status.FAILED, (
+            f"max_steps ({steps}) reached at t = {reached:.6g} ps of {duration:.6g} ps; "
+            "raise dynamics.max_steps or dynamics.dt"
+        )
+    if trajectory.result != diffrax.RESULTS.successful:
+        return (
+            Status.FAILED,
+            f"the solver stopped at t = {reached:.6g} ps (step {steps}): {trajectory.result}",
+        )
+    if not finite or not np.all(np.isfinite(np.asarray(trajectory.final.q))):
+        times = np.asarray(trajectory.time)
+        bad = np.flatnonzero(~np.isfinite(np.asarray(trajectory.outputs["elastic"])))
+        where = times[bad[0]] if bad.size else reached
+        return Status.DIVERGED, (
+            f"the integration diverged (non-finite state) by t = {where:.6g} ps, "
+            f"about step {int(where / dt)}; lower dynamics.dt (now {dt:.4g} ps) or the load"
+        )
+    return Status.COMPLETE, ""
