@@ -32,12 +32,16 @@ import jax
 import numpy as np
 
 import dynelastica as d
-from dynelastica._beam.beam import Beam
-from dynelastica._dynamics.implicit import ImplicitMidpoint
-from dynelastica._dynamics.initial import mode_state
-from dynelastica._dynamics.simulate import initial_state, simulate, stable_step
-from dynelastica._dynamics.system import MechanicalSystem
-from dynelastica._resonance.signal import zero_crossing_frequency
+from dynelastica import (
+    Beam,
+    ImplicitMidpoint,
+    MechanicalSystem,
+    initial_state,
+    mode_state,
+    simulate,
+    stable_step,
+)
+from dynelastica.resonance import zero_crossing_frequency
 
 TUBE = d.Tube.from_preset("20-walled")
 B, RHO_A, EA = (float(TUBE.bending_stiffness), float(TUBE.mass_per_length), float(TUBE.axial_stiffness))

@@ -21,12 +21,15 @@ import jax
 import numpy as np
 
 from dynelastica import HarmonicBending, Tube
-from dynelastica._beam.beam import Beam
-from dynelastica._dynamics.implicit import ImplicitMidpoint
-from dynelastica._dynamics.initial import mode_state, transverse_modes
-from dynelastica._dynamics.simulate import initial_state, stable_step
-from dynelastica._dynamics.system import MechanicalSystem, MechanicalTerm
-from dynelastica._dynamics.verlet import VelocityVerlet
+from dynelastica import Beam
+from dynelastica import ImplicitMidpoint
+from dynelastica import mode_state
+from dynelastica import transverse_modes
+from dynelastica import initial_state
+from dynelastica import stable_step
+from dynelastica import MechanicalSystem
+from dynelastica import MechanicalTerm
+from dynelastica import VelocityVerlet
 
 ELEMENTS = (8, 16, 32, 64, 128, 256)
 STEPS = {"implicit": 200, "verlet": 5000}

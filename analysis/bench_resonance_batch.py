@@ -21,11 +21,8 @@ import time
 
 import numpy as np
 
-import dynelastica as d
-from analysis.resonance_study import LENGTH, TUBES, scene_text
-from dynelastica._dynamics.scene import build
-from dynelastica._resonance.backbone import backbone, batched_orbits, shooting_problem
-from dynelastica._resonance.ringdown import ring_down_curve, ring_down_tubes
+from analysis.resonance_study import LENGTH, TUBES, system_of
+from dynelastica.resonance import backbone, batched_orbits, ring_down_curve, ring_down_tubes, shooting_problem
 
 PERIODS = 4.0
 REPEATS = 3
@@ -43,11 +40,6 @@ def timed(fn):
         result = fn()
         times.append(time.perf_counter() - start)
     return statistics.median(times), result
-
-
-def system_of(tube: str, law: str):
-    scene = d.parse_scene(scene_text(tube, law, 'amplitudes = [1.0]\nmethod = "ring-down"'))
-    return build(scene)[0]
 
 
 def max_diff(a, b) -> float:

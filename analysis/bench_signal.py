@@ -25,7 +25,8 @@ import argparse
 
 import numpy as np
 
-from dynelastica._resonance.signal import METHODS, ring_down
+from dynelastica.resonance import RING_DOWN_METHODS as METHODS
+from dynelastica.resonance import ring_down
 
 OMEGA = 0.7  # rad/ps
 AMPLITUDE = 2.0  # nm

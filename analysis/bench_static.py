@@ -19,7 +19,7 @@ import dynelastica as d
 
 
 def _tip_load():
-    from dynelastica._static.tip_load import TipLoad
+    from dynelastica import TipLoad
 
     return TipLoad(length=100.0)
 

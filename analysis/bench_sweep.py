@@ -38,13 +38,16 @@ import jax
 import numpy as np
 
 from dynelastica import HarmonicBending, PhaseTransformingBending, Tube
-from dynelastica._beam.beam import Beam
-from dynelastica._dynamics.initial import mode_state, transverse_modes
-from dynelastica._loads.loads import DistributedForce
-from dynelastica._dynamics.simulate import initial_state, stable_step
-from dynelastica._dynamics.system import MechanicalSystem
-from dynelastica._loads.time_functions import Constant
-from dynelastica._resonance.sweep import driven_sweep, peak
+from dynelastica import Beam
+from dynelastica import mode_state
+from dynelastica import transverse_modes
+from dynelastica import DistributedForce
+from dynelastica import initial_state
+from dynelastica import stable_step
+from dynelastica import MechanicalSystem
+from dynelastica import Constant
+from dynelastica.resonance import driven_sweep
+from dynelastica.resonance import peak
 
 TUBE = Tube.from_preset("20-walled")
 LENGTH, ELEMENTS, ZETA = 200.0, 4, 1e-2

@@ -23,11 +23,10 @@ import pathlib
 import time
 
 import numpy as np
-from dynelastica._dynamics.scene import run_dynamic
 
 import dynelastica as d
-from dynelastica._beam.phase import boundaries
-from dynelastica._dynamics.simulate import energy_balance
+from dynelastica import energy_balance
+from dynelastica import phase_boundaries as boundaries
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 TUBE = d.Tube.from_preset("20-walled")
@@ -68,7 +67,7 @@ def run(law, duration, elements, steps_per_save, kinetics=""):
     dt = duration / 40 / per_save
     scene = d.parse_scene(SCENE.format(law=law, duration=duration, elements=elements, dt=dt) + kinetics)
     start = time.perf_counter()
-    result = run_dynamic(scene)
+    result = d.solve_scene(scene)
     return result, time.perf_counter() - start
 
 

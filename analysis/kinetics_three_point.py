@@ -29,7 +29,6 @@ import numpy as np
 
 import dynelastica as d
 from analysis.kinetics_study import audit
-from dynelastica._dynamics.scene import run_dynamic
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 TUBE = d.Tube.from_preset("20-walled")
@@ -83,7 +82,7 @@ def run(law, duration, elements, kinetics="", max_dt=MAX_DT):
     text = SCENE.format(law=law, duration=duration, elements=elements, dt=dt) + kinetics
     scene = d.parse_scene(text)
     start = time.perf_counter()
-    result = run_dynamic(scene)
+    result = d.solve_scene(scene)
     if result.status != "complete":
         raise RuntimeError(f"{law} at {duration} ps: {result.status}")
     return result, time.perf_counter() - start

@@ -27,8 +27,7 @@ import time
 import numpy as np
 
 import dynelastica as d
-from dynelastica._dynamics.scene import run_dynamic
-from dynelastica._static.path import LoadPath
+from dynelastica import LoadPath
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
@@ -90,7 +89,7 @@ def main() -> None:
         rows = []
         for duration in args.durations:
             spec = dataclasses.replace(base.dynamic, duration=duration, progress=False)
-            result = run_dynamic(dataclasses.replace(base, dynamic=spec))
+            result = d.solve_scene(dataclasses.replace(base, dynamic=spec))
             if result.status != "complete":  # a partial path would understate the error
                 print(f"| {name} | {duration:.3g} | {result.status} | | | | |", flush=True)
                 continue

@@ -22,9 +22,7 @@ import time
 import numpy as np
 
 import dynelastica as d
-from dynelastica._dynamics.scene import build
-from dynelastica._resonance.ringdown import ring_down_tubes
-from dynelastica._resonance.scene import rippling_amplitude
+from dynelastica.resonance import ring_down_tubes, rippling_amplitude
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "analysis" / "results" / "resonance_study.json"
@@ -76,28 +74,30 @@ def scene_text(tube: str, law: str, resonance: str) -> str:
     )
 
 
+def system_of(tube: str, law: str):
+    """The cantilever of the study (``LENGTH``, ``ELEMENTS``) of preset ``tube`` under ``law``."""
+    parameters = {"eta": VISCOUS_ETA, "thresholds": "none"} if law == "viscous" else None
+    return d.dynamic_beam(d.Tube.from_preset(tube), law, LENGTH, ELEMENTS, parameters=parameters)
+
+
 def law_batch(law: str, tubes=TUBES, relative=None) -> dict:
     """One vmapped ring-down (``ring_down_tubes``) over all ``tubes`` × amplitudes of ``law``: each
     tube with its own stable step and run length (``PERIODS`` of its own mode 1)."""
     rel = np.asarray(RELATIVE[law] if relative is None else relative)
     periods = PERIODS[law]
-    systems, scenes = [], []
-    for tube in tubes:
-        scene = d.parse_scene(scene_text(tube, law, 'amplitudes = [1.0]\nmethod = "ring-down"'))
-        systems.append(build(scene)[0])
-        scenes.append(scene)
+    systems = [system_of(tube, law) for tube in tubes]
     start = time.perf_counter()
     curves = ring_down_tubes(systems, rel * LENGTH, periods=periods, cycles=CYCLES)
     wall = time.perf_counter() - start
     out = {"relative_amplitude": rel.tolist(), "periods": periods, "wall_time": wall, "tubes": {}}
-    for tube, system, scene, c in zip(tubes, systems, scenes, curves, strict=True):
+    for tube, system, c in zip(tubes, systems, curves, strict=True):
         out["tubes"][tube] = {
             "amplitude": c.amplitude.tolist(),
             "angular_frequency": c.angular_frequency.tolist(),
             "damping_ratio": c.damping_ratio.tolist(),
             "spread": c.spread.tolist(),
             "linear_angular_frequency": c.linear_angular_frequency,
-            "rippling_amplitude": rippling_amplitude(system, scene),
+            "rippling_amplitude": rippling_amplitude(system),
         }
     print(f"{law}: {len(tubes) * rel.size} lanes, {wall:.1f} s (compile included)", flush=True)
     return out
@@ -108,14 +108,7 @@ def bias_study() -> dict:
     for tube in TUBES:
         res = {}
         for law in ("harmonic", "energetic"):
-            scene0 = d.parse_scene(scene_text(tube, law, 'method = "modal"\nbiases = [0.0]'))
-            system, _, _ = build(scene0)
-            m0 = float(system.beam.bending.maxwell_moment) if law == "energetic" else None
-            if m0 is None:
-                sys_e, _, _ = build(
-                    d.parse_scene(scene_text(tube, "energetic", 'method = "modal"\nbiases = [0.0]'))
-                )
-                m0 = float(sys_e.beam.bending.maxwell_moment)
+            m0 = float(d.PhaseTransformingBending.from_tube(d.Tube.from_preset(tube)).maxwell_moment)
             w0 = 2 * m0 / LENGTH**2
             biases = [f * w0 for f in BIAS_FRACTIONS]
             text = scene_text(tube, law, f'method = "modal"\nbiases = {json.dumps(biases)}')

@@ -27,6 +27,7 @@ from ._resonance.reference import rippling_amplitude as rippling_amplitude
 from ._resonance.ringdown import ResonanceCurve as ResonanceCurve
 from ._resonance.ringdown import ring_down_curve as ring_down_curve
 from ._resonance.ringdown import ring_down_tubes as ring_down_tubes
+from ._resonance.signal import METHODS as RING_DOWN_METHODS  # noqa: F401  (public name)
 from ._resonance.signal import RingDown as RingDown
 from ._resonance.signal import ring_down as ring_down
 from ._resonance.signal import zero_crossing_frequency as zero_crossing_frequency

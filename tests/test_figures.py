@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import pathlib
+import subprocess
+import sys
 
 import h5py
 import numpy as np
 import pytest
+from matplotlib.figure import Figure
 
-from analysis.figures import plot_results
+from dynelastica._errors import DynelasticaError
+from dynelastica._plot import figures, plot_results, save_figures
+from dynelastica._plot.common import MISSING_GID
 
 MIN_PNG_BYTES = 5_000  # an empty axes box is ~3 kB at this size; a drawn figure is well above
 
@@ -134,20 +139,20 @@ def _assert_figures(paths: list[pathlib.Path], folder: pathlib.Path, stem: str, 
 
 def test_cantilever_figures(tmp_path: pathlib.Path) -> None:
     h5 = _cantilever_file(tmp_path / "cycle.h5")
-    paths = plot_results(h5)
+    paths = save_figures(h5)
     _assert_figures(paths, tmp_path, "cycle", {"force_deflection", "rippled_length", "shape"})
 
 
 def test_uniform_moment_figures_in_another_folder(tmp_path: pathlib.Path) -> None:
     h5 = _uniform_moment_file(tmp_path / "loop.h5")
     out = tmp_path / "figs"
-    paths = plot_results(h5, out)
+    paths = save_figures(h5, out)
     _assert_figures(paths, out, "loop", {"force_deflection", "rippled_length"})
 
 
 def test_size_effect_figure(tmp_path: pathlib.Path) -> None:
     h5 = _size_effect_file(tmp_path / "size.h5")
-    _assert_figures(plot_results(str(h5)), tmp_path, "size", {"size_effect"})
+    _assert_figures(save_figures(str(h5)), tmp_path, "size", {"size_effect"})
 
 
 def test_forest_with_contacts_and_failed_status(tmp_path: pathlib.Path) -> None:
@@ -161,7 +166,7 @@ def test_forest_with_contacts_and_failed_status(tmp_path: pathlib.Path) -> None:
             3 * penetration,
             contacts=(np.floor(penetration / 30), "-"),
         )
-    paths = plot_results(tmp_path / "forest.h5")
+    paths = save_figures(tmp_path / "forest.h5")
     _assert_figures(paths, tmp_path, "forest", {"force_deflection", "rippled_length"})
 
 
@@ -170,6 +175,129 @@ def test_optional_groups_may_be_missing(tmp_path: pathlib.Path, drop: str) -> No
     h5 = _cantilever_file(tmp_path / "cycle.h5")
     with h5py.File(h5, "a") as f:
         del f[drop]
-    names = {p.name for p in plot_results(h5)}
+    names = {p.name for p in save_figures(h5)}
     assert ("cycle_shape.png" in names) == (drop != "shape")
     assert "cycle_force_deflection.png" in names
+
+
+def test_plot_results_is_save_figures() -> None:
+    assert plot_results is save_figures
+
+
+def test_figures_returns_figure_objects(tmp_path: pathlib.Path) -> None:
+    h5 = _cantilever_file(tmp_path / "cycle.h5")
+    drawn = figures(h5)
+    assert list(drawn) == ["force_deflection", "rippled_length", "shape"]  # the PNG suffixes, in order
+    assert all(isinstance(fig, Figure) for fig in drawn.values())
+    assert drawn["force_deflection"].axes[0].get_xlabel() == "deflection (nm)"
+    assert not list(tmp_path.glob("*.png"))  # drawing writes nothing
+
+
+def test_an_open_file_is_read_and_left_open(tmp_path: pathlib.Path) -> None:
+    h5 = _size_effect_file(tmp_path / "size.h5")
+    with h5py.File(h5, "r") as f:
+        assert list(figures(f)) == ["size_effect"]
+        paths = save_figures(f)  # beside the file, named after it, as from a path
+        assert f.id.valid
+    _assert_figures(paths, tmp_path, "size", {"size_effect"})
+
+
+def _not_results_hdf5(folder: pathlib.Path) -> pathlib.Path:
+    with h5py.File(folder / "other.h5", "w") as f:
+        f["x"] = np.arange(3.0)
+    return folder / "other.h5"
+
+
+@pytest.mark.parametrize("source", [42, None, b"cycle.h5", ["cycle.h5"]])
+def test_a_source_that_is_no_path_nor_file_is_refused(source) -> None:
+    with pytest.raises(DynelasticaError, match="path .* or an open h5py.File"):
+        figures(source)
+
+
+def test_files_that_are_not_results_files_are_refused(tmp_path: pathlib.Path) -> None:
+    text = tmp_path / "notes.h5"
+    text.write_text("not HDF5")
+    with pytest.raises(DynelasticaError, match="not a dynelastica results file: it is not an HDF5"):
+        save_figures(text)
+    with pytest.raises(DynelasticaError, match="not a dynelastica results file.*'problem'"):
+        save_figures(_not_results_hdf5(tmp_path))
+    with h5py.File(tmp_path / "other.h5", "r") as f, pytest.raises(DynelasticaError, match="'version'"):
+        figures(f)
+    closed = h5py.File(tmp_path / "other.h5", "r")
+    closed.close()
+    with pytest.raises(DynelasticaError, match="closed"):
+        figures(closed)
+    with pytest.raises(FileNotFoundError):
+        figures(tmp_path / "absent.h5")
+    assert not list(tmp_path.glob("*.png"))
+
+
+def _missing_rows(ax) -> list:
+    return [line for line in ax.lines if line.get_gid() == MISSING_GID]
+
+
+def _legend_texts(ax) -> list[str]:
+    legend = ax.get_legend()
+    return [t.get_text() for t in legend.get_texts()] if legend is not None else []
+
+
+def _resonance_file(path: pathlib.Path, failed: list[int]) -> tuple[pathlib.Path, np.ndarray]:
+    """A softening backbone whose frequency is NaN at the amplitudes ``failed`` (not converged)."""
+    amplitude = np.linspace(1.0, 20.0, 8)
+    omega1 = 2e-4
+    omega = omega1 * (1 - 0.01 * np.clip(amplitude - 5, 0, None))
+    omega[failed] = np.nan
+    with h5py.File(path, "w") as f:
+        _root(f, "cantilever", "energetic", 'problem = "cantilever"\nlaw = "energetic"\n')
+        g = f.create_group("resonance")
+        g.attrs["method"] = "shooting"
+        g.attrs["linear_angular_frequency"] = omega1
+        g.attrs["rippling_amplitude"] = 5.0
+        _dataset(g, "amplitude", amplitude, "nm")
+        _dataset(g, "angular_frequency", omega, "rad/ps")
+        _dataset(g, "stiffness_ratio", (omega / omega1) ** 2, "-")
+    return path, amplitude
+
+
+def test_points_not_converged_are_marked_not_dropped(tmp_path: pathlib.Path) -> None:
+    h5, amplitude = _resonance_file(tmp_path / "bb.h5", failed=[2, 5])
+    fig = figures(h5)["backbone"]
+    for ax in fig.axes:  # the frequency and B_eff/B panels
+        (row,) = _missing_rows(ax)
+        np.testing.assert_array_equal(row.get_xdata(), amplitude[[2, 5]])  # at each missing abscissa
+        assert row.get_marker() == "x" and row.get_linestyle() == "None"
+        np.testing.assert_array_equal(row.get_ydata(), [0.03, 0.03])  # near the bottom, in axes fraction
+        assert "2 points not converged" in _legend_texts(ax)
+    paths = save_figures(h5)
+    assert [p.name for p in paths] == ["bb_backbone.png"] and paths[0].stat().st_size > MIN_PNG_BYTES
+
+
+def test_a_complete_backbone_has_no_missing_marks(tmp_path: pathlib.Path) -> None:
+    h5, _ = _resonance_file(tmp_path / "bb.h5", failed=[])
+    fig = figures(h5)["backbone"]
+    assert not any(_missing_rows(ax) for ax in fig.axes)
+    assert not any("not converged" in text for ax in fig.axes for text in _legend_texts(ax))
+
+
+def test_missing_path_points_are_marked(tmp_path: pathlib.Path) -> None:
+    """A NaN force on the load path: marked on the load–deflection and the load-per-point panels."""
+    h5 = _cantilever_file(tmp_path / "cycle.h5")
+    with h5py.File(h5, "a") as f:
+        force = f["path/force"][()]
+        force[7] = np.nan
+        f["path/force"][...] = force
+        deflection = f["path/deflection"][()]
+    drawn = figures(h5)
+    (row,) = _missing_rows(drawn["force_deflection"].axes[0])
+    np.testing.assert_array_equal(row.get_xdata(), [deflection[7]])
+    assert "1 point not converged" in _legend_texts(drawn["force_deflection"].axes[0])
+    rippled_panel, load_panel = drawn["rippled_length"].axes
+    assert not _missing_rows(rippled_panel)
+    (row,) = _missing_rows(load_panel)
+    np.testing.assert_array_equal(row.get_xdata(), [7])  # abscissa: the path point
+    assert _legend_texts(load_panel) == ["1 point not converged"]
+
+
+def test_importing_the_package_does_not_import_matplotlib() -> None:
+    code = "import sys, dynelastica._plot; assert 'matplotlib' not in sys.modules, 'matplotlib imported'"
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=300)

@@ -9,7 +9,7 @@ import dynelastica as d
 import kinetics
 from dynelastica._beam.beam import Beam
 from dynelastica._beam.mesh import GAUSS_WEIGHTS
-from dynelastica._beam.phase import PhaseKinetics, boundaries, cell_lengths, update_phase
+from dynelastica._beam.phase import PhaseKinetics, cell_lengths, phase_boundaries, update_phase
 from dynelastica._bending import mixture
 
 TUBE = d.Tube.from_preset("20-walled")
@@ -168,7 +168,7 @@ def test_boundaries_of_a_sharp_profile():
     lam[1, 0] = 0.5
     h = 10.0
     weights = np.asarray(GAUSS_WEIGHTS) * h
-    b = boundaries(lam, h)
+    b = phase_boundaries(lam, h)
     assert b[0] == pytest.approx(h + 0.5 * weights[0]) and np.all(np.isnan(b[1:]))
 
 

@@ -255,7 +255,7 @@ def _kinetic_step(beam, kinetics, k, fraction, moment, lo, hi, ell, dt):
     return jnp.where(v_c != 0, _fraction(bending, k, m), jnp.nan)
 
 
-def boundaries(fraction: np.ndarray, element_length: float, max_boundaries: int = 8) -> np.ndarray:
+def phase_boundaries(fraction: np.ndarray, element_length: float, max_boundaries: int = 8) -> np.ndarray:
     """Phase-boundary positions (nm of reference arc length) from the cell fractions of one state.
 
     The fractions (elements, gauss) are read as a sharp profile. A run of partly rippled cells (a
