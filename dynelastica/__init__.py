@@ -103,6 +103,8 @@ _EXPORTS: dict[str, str] = {
     "load_scene": "_scene.parse",
     "solve_scene": "_scene.solve",
     "save": "_io",
+    "load": "_load",
+    "summary": "_report",
     "figures": "_plot",
     "save_figures": "_plot",
 }

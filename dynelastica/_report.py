@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._dynamics.simulate import energy_balance
-from ._resonance.sweep import peak
+from ._resonance.sweep_record import peak
 from ._results.dynamic import DynamicResult
 from ._results.resonance import ResonanceResult
 from ._results.static import StaticResult, StudyResult

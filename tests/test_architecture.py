@@ -36,6 +36,7 @@ LAYERS = {
     "dynelastica._io": 9,
     "dynelastica._hdf5": 9,
     "dynelastica._report": 9,
+    "dynelastica._load": 9,
     "dynelastica._plot": 10,
     "dynelastica._cli": 11,
     "dynelastica.__main__": 11,
@@ -123,8 +124,11 @@ def test_import_graph_is_acyclic():
 
 def _import_alone(name: str) -> str | None:
     import importlib
+    import sys
     import traceback
 
+    for loaded in [m for m in sys.modules if m.split(".")[0] in PACKAGES]:
+        del sys.modules[loaded]  # a fresh start for the project's modules, whatever the parent had
     try:
         importlib.import_module(name)
     except Exception:  # noqa: BLE001 - reported to the parent
@@ -133,19 +137,14 @@ def _import_alone(name: str) -> str | None:
 
 
 def test_every_module_imports_alone_in_a_fresh_process():
-    # One process per module, forked from a parent that has imported the third-party stack only
-    # (jax, diffrax, …; none of the project's modules): each child starts with no project module
-    # loaded, as a fresh interpreter would, without paying the ~3 s JAX import 80 times.
+    # One process per module, forked from this one with the third-party stack (jax, diffrax, …)
+    # already imported; each child first drops every project module the parent had loaded, so it
+    # imports its module as a fresh interpreter would, without paying the ~3 s JAX import 80 times.
     import diffrax  # noqa: F401
     import h5py  # noqa: F401
     import optimistix  # noqa: F401
 
-    loaded = [m for m in MODULES if m in __import__("sys").modules]
-    if loaded:  # the suite imported them already in this worker: use a clean spawn instead
-        context = multiprocessing.get_context("forkserver")
-        context.set_forkserver_preload(["jax", "diffrax", "equinox", "optimistix", "h5py", "numpy"])
-    else:
-        context = multiprocessing.get_context("fork")
+    context = multiprocessing.get_context("fork")
     with context.Pool(2, maxtasksperchild=1) as pool:
         results = pool.map(_import_alone, sorted(MODULES))
     failures = {m: r for m, r in zip(sorted(MODULES), results, strict=True) if r}

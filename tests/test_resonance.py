@@ -12,9 +12,11 @@ import pytest
 from helpers import single_mode_frequency_ratio
 
 import dynelastica as d
-from dynelastica._resonance.backbone import backbone, branch, shooting_problem
+from dynelastica._resonance.backbone import backbone
+from dynelastica._resonance.branch import branch
 from dynelastica._resonance.reference import euler_bernoulli_frequency, rippling_amplitude
 from dynelastica._resonance.ringdown import ring_down_curve
+from dynelastica._resonance.shooting import shooting_problem
 from dynelastica._scene.run_dynamic import build
 
 SCENE = """
@@ -231,3 +233,17 @@ def test_energetic_branch_passes_its_first_fold():
     # and the beam is softer there than at rest, and softening along the branch up to it
     assert path.fold_frequencies[0] < path.linear_angular_frequency
     assert np.all(np.diff(path.angular_frequency[: k + 1]) < 0)
+
+
+def test_backbone_defaults_continue_where_the_harmonic_orbit_exists():
+    # 30-walled, 300 nm, 8 elements, harmonic law, 5 → 15 → 30 nm: the 5 → 15 nm step fails from the
+    # secant predictor (without step halving the 15 nm orbit came back NaN, silently); the default
+    # refinements halve it from the last orbit, as the scene route does
+    import dynelastica as d
+    import dynelastica.resonance as dr
+
+    system = d.dynamic_beam(d.Tube.from_preset("30-walled"), "harmonic", 300.0, 8)
+    bb = dr.backbone(system, [5.0, 15.0, 30.0], progress=False)
+    assert bb.converged.all()
+    assert np.all(np.diff(bb.angular_frequency) > 0)  # geometric hardening of the harmonic cantilever
+    assert np.all(np.abs(bb.angular_frequency / bb.linear_angular_frequency - 1) < 1e-3)

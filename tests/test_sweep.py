@@ -18,7 +18,8 @@ from dynelastica._dynamics.simulate import _integrate, initial_state
 from dynelastica._dynamics.system import MechanicalSystem
 from dynelastica._loads.loads import DistributedForce
 from dynelastica._loads.time_functions import Chirp, Constant
-from dynelastica._resonance.sweep import Sweep, cycle_amplitudes, driven_sweep, peak
+from dynelastica._resonance.sweep import driven_sweep
+from dynelastica._resonance.sweep_record import Sweep, cycle_amplitudes, peak
 
 TUBE = d.Tube.from_preset("20-walled")
 LENGTH, ELEMENTS, ZETA = 200.0, 4, 1e-2

@@ -19,6 +19,7 @@ from scipy.optimize import brentq  # noqa: E402
 
 from dynelastica._errors import DynelasticaError  # noqa: E402
 from dynelastica._material import material  # noqa: E402
+from dynelastica._static import _tip_load_ode as tip_load_ode  # noqa: E402
 from dynelastica._static import tip_load  # noqa: E402
 from dynelastica._static.path import LoadPath  # noqa: E402
 from dynelastica._static.tip_load import TipLoad  # noqa: E402
@@ -80,7 +81,7 @@ def _law(case: str):
     bending = material(TUBE, "energetic").bending
     threshold = jnp.inf if case == "harmonic" else bending.maxwell_moment
     threshold = jnp.asarray(threshold, dtype=float)  # strongly typed: same compile key
-    return tip_load._Law(bending, threshold, threshold)
+    return tip_load_ode._Law(bending, threshold, threshold)
 
 
 _RES_PATHS = {"harmonic": "mattiasson", "energetic": "ramp"}
@@ -233,12 +234,12 @@ def test_unrolled_tsit5_is_diffrax_tsit5():
     import diffrax
 
     mat = material(TUBE, "energetic")
-    problem = tip_load._problem(mat, jnp.asarray(LENGTH), jnp.asarray(math.pi / 2), None)
-    start = tip_load._start(jnp.asarray([0.6, 0.5, 1.1, 0.16]))
+    problem = tip_load_ode._problem(mat, jnp.asarray(LENGTH), jnp.asarray(math.pi / 2), None)
+    start = tip_load_ode._start(jnp.asarray([0.6, 0.5, 1.1, 0.16]))
 
     def run(solver):
         sol = diffrax.diffeqsolve(
-            tip_load._TERM,
+            tip_load_ode._TERM,
             solver,
             0.0,
             1.0,
@@ -252,7 +253,7 @@ def test_unrolled_tsit5_is_diffrax_tsit5():
         )
         return np.asarray(sol.ys[-1])
 
-    np.testing.assert_allclose(run(tip_load._SOLVER), run(diffrax.Tsit5()), rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(run(tip_load_ode._SOLVER), run(diffrax.Tsit5()), rtol=1e-13, atol=1e-13)
 
 
 def test_negative_loads_mirror_positive_ones():

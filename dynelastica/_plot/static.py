@@ -36,31 +36,23 @@ if TYPE_CHECKING:
 _SHAPE_STYLES = ("-", "--", ":", "-.")
 
 
+#: how a problem's path is drawn: (x dataset, y dataset, x label, y label, load symbol); problems not
+#: listed are force against deflection. A figure reads only the file, so it keys on the file's
+#: ``problem`` attribute (the scene registry's names).
+_AXES = {
+    "uniform-moment": ("curvature", "moment", "mean curvature κ̄", "moment M", "M"),
+    "forest": ("deflection", "force", "penetration", "indenter force", "F"),
+    "three-point": ("deflection", "force", "deflection", "total central force", "F"),
+}
+_DEFAULT_AXES = ("deflection", "force", "deflection", "force", "F")
+
+
 def load_axes(results: Results) -> tuple[str, str, str, str]:
     """(x dataset, y dataset, x label, y label) of the load–deflection figure for this problem."""
     path = results.path
     assert path is not None
-    if results.problem == "uniform-moment":
-        return (
-            "curvature",
-            "moment",
-            label("mean curvature κ̄", path.unit("curvature")),
-            label("moment M", path.unit("moment")),
-        )
-    if results.problem == "forest":
-        return (
-            "deflection",
-            "force",
-            label("penetration", path.unit("deflection")),
-            label("indenter force", path.unit("force")),
-        )
-    force = "total central force" if results.problem == "three-point" else "force"
-    return (
-        "deflection",
-        "force",
-        label("deflection", path.unit("deflection")),
-        label(force, path.unit("force")),
-    )
+    x_name, y_name, x_label, y_label, _ = _AXES.get(results.problem, _DEFAULT_AXES)
+    return x_name, y_name, label(x_label, path.unit(x_name)), label(y_label, path.unit(y_name))
 
 
 def _load_curves(ax: Axes, results: Results, x_name: str, y_name: str) -> None:
@@ -90,7 +82,7 @@ def force_deflection(results: Results) -> Figure | None:
     x, y = path.get(x_name), path.get(y_name)
     if not finite_any(x, y):
         return None
-    contacts = path.get("contacts") if results.problem == "forest" else None
+    contacts = path.get("contacts")  # forest indentation: the touching tubes per point
     if contacts is not None and contacts.shape != x.shape:
         contacts = None  # a per-tube layout is not a per-point count; leave it out
     panels = 2 if contacts is not None else 1
@@ -100,7 +92,7 @@ def force_deflection(results: Results) -> Figure | None:
     ax.set_ylabel(y_label)
     ax.grid(alpha=0.3)
     ax.legend()
-    what = "load–deflection" if results.problem != "uniform-moment" else "moment–curvature"
+    what = "moment–curvature" if y_name == "moment" else "load–deflection"
     ax.set_title(title(results, what), fontsize=10)
     if contacts is not None:
         axes[1].step(x, contacts, where="mid", color="k")
@@ -148,7 +140,7 @@ def _load_note(results: Results, index: int | None) -> str:
     """' (F = … nN)' or ' (M = … aJ)' for the legend of a shape, when the path has it."""
     if index is None or results.path is None:
         return ""
-    name, symbol = ("moment", "M") if results.problem == "uniform-moment" else ("force", "F")
+    _, name, _, _, symbol = _AXES.get(results.problem, _DEFAULT_AXES)
     values = results.path.get(name)
     if values is None or not 0 <= index < values.shape[0]:
         return ""

@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 
 from .._resonance.backbone import Backbone
-from .._resonance.sweep import Sweep
+from .._resonance.sweep_record import Sweep
 from .._scene.schema import Scene
 from .._status import Status
 

@@ -1,0 +1,202 @@
+"""The shooting problem of a conservative beam: periodic orbits as roots of the half-period flow
+map (docs/resonance.md §4; the formulation is in :mod:`dynelastica._resonance.backbone`)."""
+
+from __future__ import annotations
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optimistix as optx
+from jaxtyping import Array
+
+from .._beam.modal import modal_analysis
+from .._dynamics.initial import mode_state, relax_axial, transverse_modes
+from .._dynamics.system import MechanicalSystem, MechanicalTerm, State
+from .._dynamics.verlet import VelocityVerlet
+from .._errors import DynelasticaError
+
+#: Newton tolerance on the (scaled, O(1)) unknowns. The residual floor is ~4e-10 (round-off through
+#: ~4e3 steps, Jacobian condition ~1e6); the step floor ~1e-8; the frequency, quadratically
+#: convergent, is then exact to ~1e-14 (measured: harmonic, 20-walled, 200 nm, 8 elements).
+
+NEWTON_TOL = 1e-7
+#: Newton iterations allowed per orbit (converged orbits took 2–4 from the continuation predictor)
+NEWTON_STEPS = 12
+#: Verlet step of the flow map as a fraction of the stability limit 2/ω_max (the frequency error
+#: (ω₁h)²/24 stays ~1e-8; ω_max, the axial waves, does not soften)
+STEP_FRACTION = 0.8
+#: samples of the tip along the half orbit, for the amplitude (largest |tip y| over the cycle)
+ORBIT_SAMPLES = 257
+
+
+class _Shooting(eqx.Module):
+    """The shooting problem of one beam: unknowns x (O(1)) ↦ scaled end velocities."""
+
+    system: MechanicalSystem
+    rest: Array
+    scale: Array  # per DOF: 1 (positions, nm) or 1/L (slopes), so that x is O(1) for q − rest ∝ A
+    shapes: Array | None  # tip-normalised transverse modes (dofs, m), reduced shooting only
+    mass: Array
+    tau0: Array
+    omega1: Array
+    tip: int = eqx.field(static=True)
+    others: tuple[int, ...] = eqx.field(static=True)
+    steps: int = eqx.field(static=True)
+
+    def configuration(self, x, amplitude):
+        if self.shapes is None:
+            others = np.asarray(self.others)
+            q = self.rest.at[self.tip].add(amplitude)
+            return q.at[others].add(amplitude * self.scale[others] * x[:-1])
+        coefficients = jnp.concatenate([jnp.ones(1), x[:-1]])
+        return relax_axial(self.system.beam, self.rest + amplitude * self.shapes @ coefficients)
+
+    def period_half(self, x):
+        return self.tau0 * (1.0 + x[-1])
+
+    def flow(self, q0, tau, saves: int = 0):
+        zero = jnp.zeros(())
+        y0 = State(q=q0, p=jnp.zeros_like(q0), work=zero, dissipated=zero)
+        subs = [diffrax.SubSaveAt(t1=True)]
+        if saves:
+            beam = self.system.beam
+
+            def sample(t, y, args):
+                tip = beam.tip(y.q)[1] - beam.tip(beam.rest())[1]
+                return tip, jnp.max(jnp.abs(beam.strains(y.q)[1]))
+
+            subs.append(diffrax.SubSaveAt(ts=tau * jnp.linspace(0.0, 1.0, saves), fn=sample))
+        sol = diffrax.diffeqsolve(
+            MechanicalTerm(self.system),
+            VelocityVerlet(),
+            0.0,
+            tau,
+            tau / self.steps,
+            y0,
+            saveat=diffrax.SaveAt(subs=subs),
+            max_steps=self.steps + 8,
+            adjoint=diffrax.ForwardMode(),
+            throw=False,
+        )
+        final = jax.tree_util.tree_map(lambda a: a[-1], sol.ys[0])
+        return final, (sol.ys[1] if saves else None)
+
+    def residual(self, x, amplitude):
+        final, _ = self.flow(self.configuration(x, amplitude), self.period_half(x))
+        v = self.system.velocity(final.p)
+        if self.shapes is None:
+            return v / (amplitude * self.omega1 * self.scale)
+        return (self.shapes.T @ (self.mass @ v)) / (amplitude * self.omega1)
+
+    def full_residual(self, x, amplitude):
+        final, (tip, curvature) = self.flow(
+            self.configuration(x, amplitude), self.period_half(x), ORBIT_SAMPLES
+        )
+        v = self.system.velocity(final.p)
+        return (
+            jnp.max(jnp.abs(v * self.scale)) / (amplitude * self.omega1),
+            jnp.max(jnp.abs(tip)),
+            jnp.max(curvature),
+        )
+
+    def guess(self, amplitude):
+        """x of the linear mode shape at ``amplitude`` (axially relaxed)."""
+        if self.shapes is not None:
+            return jnp.zeros(self.shapes.shape[1])
+        q = mode_state(self.system.beam, 1, float(amplitude))
+        others = np.asarray(self.others)
+        x = (q[others] - self.rest[others]) / (amplitude * self.scale[others])
+        return jnp.concatenate([x, jnp.zeros(1)])
+
+
+@eqx.filter_jit
+def _solve(problem: _Shooting, x0, amplitude):
+    solver = optx.Newton(rtol=NEWTON_TOL, atol=NEWTON_TOL)
+    sol = optx.root_find(problem.residual, solver, x0, amplitude, max_steps=NEWTON_STEPS, throw=False)
+    residual, peak, curvature = problem.full_residual(sol.value, amplitude)
+    ok = (sol.result == optx.RESULTS.successful) & jnp.all(jnp.isfinite(sol.value))
+    return sol.value, ok, sol.stats["num_steps"], residual, peak, curvature
+
+
+#: one compilation per beam structure and batch size (not a new vmap per call)
+_solve_batch = eqx.filter_jit(eqx.filter_vmap(_solve, in_axes=(None, 0, 0)))
+
+
+def shooting_problem(
+    system: MechanicalSystem, modes: int | None = None, steps: int | None = None
+) -> _Shooting:
+    """The shooting problem of ``system`` (see the module docstring). ``steps``: Verlet steps per half
+    period (default: the stability step 1/ω_max, i.e. half the stability limit)."""
+    beam = system.beam
+    if system.kinetics is not None:
+        raise DynelasticaError(
+            f"shooting needs a conservative law (harmonic or energetic); law "
+            f"{type(system.kinetics.law).__name__} dissipates: use the ring-down method"
+        )
+    if float(system.damping) != 0.0:
+        raise DynelasticaError("shooting needs dynamics.damping = 0 (periodic orbits of the undamped beam)")
+    omega, shapes = transverse_modes(beam)
+    omega1 = float(omega[0])
+    omega_max = float(jnp.nanmax(modal_analysis(beam).angular_frequency))
+    tau0 = np.pi / omega1
+    steps = int(np.ceil(tau0 * omega_max / (2 * STEP_FRACTION))) if steps is None else int(steps)
+    tip = int(np.flatnonzero(beam.free == 4 * beam.mesh.elements + 1)[0])
+    others = tuple(i for i in range(beam.dofs) if i != tip)
+    slope = np.isin(beam.free % 4, (2, 3))
+    scale = jnp.where(jnp.asarray(slope), 1.0 / beam.mesh.length, 1.0)
+    reduced = None
+    if modes is not None:
+        if not 1 <= modes <= shapes.shape[1]:
+            raise DynelasticaError(f"resonance.modes must be in 1…{shapes.shape[1]}; got {modes!r}")
+        normalised = shapes[:, :modes] / shapes[tip, :modes]  # tip displacement 1 each
+        # mode 1, then modes 2…m less mode 1 (tip displacement 0): the tip stays at the amplitude
+        reduced = jnp.concatenate([normalised[:, :1], normalised[:, 1:] - normalised[:, :1]], axis=1)
+    return _Shooting(
+        system,
+        beam.rest(),
+        scale,
+        reduced,
+        beam.mass_matrix(),
+        jnp.asarray(tau0),
+        jnp.asarray(omega1),
+        tip,
+        others,
+        steps,
+    )
+
+
+def _continued_orbit(problem: _Shooting, history, a, refinements: int):
+    """(x, converged, Newton iterations, residual, tip peak, peak curvature) of the orbit at ``a``,
+    from the continuation ``history`` [(amplitude, x), …] (intermediate orbits are appended to it)."""
+    target, halvings, its = a, 0, 0
+    while True:
+        x, converged, n_its, res, tip_peak, kappa = _solve(
+            problem, jnp.asarray(_predict(problem, history, target)), jnp.asarray(target)
+        )
+        its += int(n_its)
+        if bool(converged):
+            if target == a:
+                break
+            history.append((target, np.asarray(x)))  # an intermediate orbit: continue from it
+            target = a
+            continue
+        if not history or halvings >= refinements:
+            break
+        # adaptive continuation: halve the step from the last orbit found (past rippling the
+        # energetic orbits change fast: 19 → 20 nm fails, 0.1–0.2 nm steps converge, measured)
+        target = history[-1][0] + 0.5 * (target - history[-1][0])
+        halvings += 1
+    return x, bool(converged), its, res, tip_peak, kappa
+
+
+def _predict(problem: _Shooting, history, a):
+    """Initial guess at amplitude ``a``: secant through the last two orbits, else the last one, else
+    the linear mode."""
+    if len(history) >= 2:
+        (a0, x0), (a1, x1) = history[-2], history[-1]
+        return x1 + (x1 - x0) * (a - a1) / (a1 - a0)
+    if history:
+        return history[-1][1]
+    return np.asarray(problem.guess(a))
