@@ -4,7 +4,6 @@ through the layers and form no cycle, problems are looked up in a registry, modu
 from __future__ import annotations
 
 import ast
-import multiprocessing
 import pathlib
 import re
 
@@ -122,32 +121,44 @@ def test_import_graph_is_acyclic():
             walk(module, [module])
 
 
-def _import_alone(name: str) -> str | None:
-    import importlib
-    import sys
-    import traceback
+#: run in a fresh interpreter: import the third-party stack (no JAX computation: its backend is not
+#: started), then fork one child per project module, which imports that module alone
+_FORKER = """
+import importlib, json, multiprocessing, sys, traceback
+import jax, diffrax, equinox, optimistix, h5py, numpy
 
-    for loaded in [m for m in sys.modules if m.split(".")[0] in PACKAGES]:
-        del sys.modules[loaded]  # a fresh start for the project's modules, whatever the parent had
+def one(name):
     try:
         importlib.import_module(name)
-    except Exception:  # noqa: BLE001 - reported to the parent
+    except Exception:
         return traceback.format_exc(limit=3)
     return None
 
+if __name__ == "__main__":
+    names = json.loads(sys.argv[1])
+    with multiprocessing.get_context("fork").Pool(2, maxtasksperchild=1) as pool:
+        print(json.dumps(dict(zip(names, pool.map(one, names)))))
+"""
+
 
 def test_every_module_imports_alone_in_a_fresh_process():
-    # One process per module, forked from this one with the third-party stack (jax, diffrax, …)
-    # already imported; each child first drops every project module the parent had loaded, so it
-    # imports its module as a fresh interpreter would, without paying the ~3 s JAX import 80 times.
-    import diffrax  # noqa: F401
-    import h5py  # noqa: F401
-    import optimistix  # noqa: F401
+    # One fresh process per module, forked from a fresh interpreter that has imported only the
+    # third-party stack (jax, diffrax, …): each child imports its module with no project module
+    # loaded, as a new interpreter would, without paying the ~3 s JAX import 90 times.
+    import json
+    import subprocess
+    import sys
 
-    context = multiprocessing.get_context("fork")
-    with context.Pool(2, maxtasksperchild=1) as pool:
-        results = pool.map(_import_alone, sorted(MODULES))
-    failures = {m: r for m, r in zip(sorted(MODULES), results, strict=True) if r}
+    names = sorted(MODULES)
+    run = subprocess.run(
+        [sys.executable, "-c", _FORKER, json.dumps(names)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stderr[-3000:]
+    failures = {m: r for m, r in json.loads(run.stdout.strip().splitlines()[-1]).items() if r}
     assert not failures, "\n\n".join(f"{m}:\n{r}" for m, r in failures.items())
 
 

@@ -1,10 +1,13 @@
 """The documentation runs: every ```python block of README.md and docs/*.md, and every complete scene
 (a ```toml block with a top-level ``problem`` key).
 
-Runtime: the blocks of one file run in order in one namespace (like a notebook), so each file is one
-test. Measured on the 2-core machine, compilation included: docs/api.md ~90 s (its blocks state their
-own times), docs/results.md ~25 s, README.md ~10 s, docs/kinetics.md ~2 s; with ``-n auto`` they run
-in parallel with the rest of the suite. The TOML scenes are only parsed (well under a second).
+The blocks of one file run in order in one namespace (like a notebook), in a temporary working
+directory, so each file is one test.
+
+Runtime, measured on the 2-core machine, compilation included: docs/api.md 75–82 s (each block states
+its own time), docs/results.md 10 s, README.md 9 s, docs/kinetics.md 1 s; files without python
+blocks are skipped. With ``-n auto`` they run beside the rest of the suite. The TOML scenes are only
+parsed (1 s in all).
 """
 
 from __future__ import annotations
@@ -49,6 +52,7 @@ def is_scene(text: str) -> bool:
     return False
 
 
+# the slow test of this file: docs/api.md alone runs 75–82 s (see the module docstring)
 @pytest.mark.parametrize("file", FILES, ids=lambda f: f.name)
 def test_python_blocks_run(file, tmp_path, monkeypatch):
     code = blocks(file, "python")
@@ -60,8 +64,10 @@ def test_python_blocks_run(file, tmp_path, monkeypatch):
     namespace = {"__name__": f"docs_{file.stem}"}
     try:
         for start, text in code:
-            # padded so that a traceback gives the line number in the Markdown file
-            exec(compile("\n" * (start - 1) + text, str(file), "exec"), namespace)
+            # padded so that a traceback gives the line number in the Markdown file; dont_inherit:
+            # this module's `from __future__ import annotations` must not reach the docs' code
+            code_object = compile("\n" * (start - 1) + text, str(file), "exec", dont_inherit=True)
+            exec(code_object, namespace)
     finally:
         kinetics.REGISTRY.clear()
         kinetics.REGISTRY.update(registered)
