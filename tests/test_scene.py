@@ -95,3 +95,28 @@ def test_size_effect_scene_rejects_tube_table():
         d.parse_scene('problem = "size-effect"\nlaw = "energetic"\n[tube]\npreset = "20-walled"')
     with pytest.raises(d.SceneError, match="study.tubes"):
         d.parse_scene('problem = "size-effect"\nlaw = "energetic"\n[study]\ntubes = ["7-walled"]')
+
+
+def test_non_utf8_scene_file_is_a_scene_error(tmp_path):
+    path = tmp_path / "latin1.toml"
+    path.write_bytes(BASE.encode() + b'title = "\xe9"\n')
+    with pytest.raises(d.SceneError, match="not UTF-8"):
+        d.load_scene(path)
+
+
+def test_scene_as_a_dict_is_the_same_scene():
+    import tomllib
+
+    from_text, from_dict = d.parse_scene(BASE), d.parse_scene(tomllib.loads(BASE))
+    assert from_dict.problem == from_text.problem and from_dict.geometry == from_text.geometry
+    assert float(from_dict.path.values[10]) == float(from_text.path.values[10]) == 40.0
+    assert tomllib.loads(from_dict.text) == tomllib.loads(BASE)
+
+
+def test_wrong_argument_types_raise_dynelastica_errors():
+    with pytest.raises(d.DynelasticaError, match="Scene"):
+        d.solve_scene(None)
+    with pytest.raises(d.DynelasticaError, match="TOML text"):
+        d.parse_scene(b"\xff")
+    with pytest.raises(d.DynelasticaError, match="tube must be a Tube"):
+        d.dynamic_beam("20-walled", "energetic", 200.0, 4)
