@@ -10,78 +10,15 @@ a shooting or study solve.
 
 from __future__ import annotations
 
-import dataclasses
 import datetime
-import types
 
 import h5py
 import numpy as np
 import pytest
 import xarray as xr
+from catalogue import cantilever, dynamic_cantilever, resonance_result, stopped_early, study_result
 
 import dynelastica as d
-
-# runs/cantilever_cycle_frictional.toml, one-way with few points (the same path as DYNAMIC)
-STATIC = """
-problem = "cantilever"
-law = "frictional"
-[tube]
-preset = "20-walled"
-[geometry]
-load_at = 112.0
-length = 150.0
-[path]
-force = [0.0, 30.0]
-points = 4
-"""
-
-# the dynamic scene of tests/test_cli.py with a law that has a phase state, run for a tenth as long
-DYNAMIC = """
-mode = "dynamic"
-problem = "cantilever"
-law = "frictional"
-[tube]
-preset = "20-walled"
-[geometry]
-load_at = 112.0
-length = 150.0
-[discretisation]
-elements = 4
-[dynamics]
-duration = 200.0
-damping = 4e-3
-saves = 11
-progress = false
-[path]
-force = [0.0, 30.0]
-points = 4
-[modal]
-modes = 2
-"""
-
-RESONANCE = """
-mode = "dynamic"
-problem = "cantilever"
-law = "energetic"
-[tube]
-preset = "20-walled"
-[geometry]
-length = 200.0
-[discretisation]
-elements = 2
-[dynamics]
-progress = false
-[resonance]
-amplitudes = [1.0, 10.0, 30.0]
-"""
-
-SIZE_EFFECT = """
-problem = "size-effect"
-law = "energetic"
-[study]
-tubes = ["10-walled", "20-walled"]
-points = 4
-"""
 
 PROVENANCE = ("dynelastica_version", "jax_version", "diffrax_version", "numpy_version", "h5py_version")
 
@@ -122,7 +59,7 @@ def _assert_layout(groups, layout) -> None:
 
 @pytest.fixture(scope="module")
 def static_result():
-    return d.solve_scene(d.parse_scene(STATIC))
+    return d.solve_scene(d.parse_scene(cantilever(points=4)))
 
 
 @pytest.fixture(scope="module")
@@ -132,7 +69,11 @@ def static_file(static_result, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def dynamic_file(tmp_path_factory):
-    return d.save(d.solve_scene(d.parse_scene(DYNAMIC)), tmp_path_factory.mktemp("io") / "dynamic.h5")
+    # a law with a phase state, on the static cantilever's path (its static reference compiles once)
+    scene = dynamic_cantilever(
+        "frictional", 4, 200.0, path_points=4, dynamics={"damping": 4e-3, "saves": 11}, modal={"modes": 2}
+    )
+    return d.save(d.solve_scene(d.parse_scene(scene)), tmp_path_factory.mktemp("io") / "dynamic.h5")
 
 
 def test_static_file_opens_with_xarray(static_file):
@@ -187,28 +128,7 @@ def test_dynamic_file_opens_with_xarray(dynamic_file):
 
 
 def test_resonance_file_opens_with_xarray(tmp_path):
-    nan = np.nan
-    result = d.ResonanceResult(
-        scene=d.parse_scene(RESONANCE),
-        amplitude=np.array([1.0, 10.0, nan]),  # amplitudes may be NaN: the coordinate is the index
-        angular_frequency=np.array([2e-3, 1.9e-3, nan]),
-        damping_ratio=np.array([0.0, 1e-3, nan]),
-        method="shooting+ring-down",
-        point_method=("shooting", "ring-down", "not converged"),
-        linear_angular_frequency=2e-3,
-        euler_bernoulli=2e-3,
-        rippling_amplitude=5.0,
-        harmonic=types.SimpleNamespace(
-            amplitude=np.array([1.0, 10.0, 30.0]), angular_frequency=np.full(3, 2e-3)
-        ),
-        bias=np.array([0.0, 0.01]),
-        bias_angular_frequency=np.array([2e-3, 1.8e-3]),
-        bias_deflection=np.array([0.0, 3.0]),
-        sweep=types.SimpleNamespace(
-            drive_frequency=np.linspace(1e-3, 3e-3, 5), amplitude_up=np.ones(5), amplitude_down=np.ones(5)
-        ),
-        wall_time=1.0,
-    )
+    result = resonance_result(bias=True)
     groups = _open_all(d.save(result, tmp_path / "resonance.h5"))
     _assert_layout(
         groups,
@@ -228,22 +148,7 @@ def test_resonance_file_opens_with_xarray(tmp_path):
 
 
 def test_size_effect_file_opens_with_xarray(tmp_path):
-    entries = []
-    for name in ("10-walled", "20-walled"):
-        deflection = np.linspace(0.0, 10.0, 5)
-        entries.append(
-            d.SizeEffectEntry(
-                tube=d.Tube.from_preset(name),
-                half_span=50.0,
-                deflection=deflection,
-                force=0.9 * deflection,
-                harmonic_force=deflection,
-                rippled_length=np.zeros(5),
-                nucleation_deflection=2.0,
-                nucleation_force=2.0,
-            )
-        )
-    result = d.StudyResult(scene=d.parse_scene(SIZE_EFFECT), entries=entries)
+    result = study_result(("10-walled", "20-walled"))
     groups = _open_all(d.save(result, tmp_path / "size.h5"))
     for name in ("10-walled", "20-walled"):
         g = groups[f"size_effect/{name}"]
@@ -253,18 +158,6 @@ def test_size_effect_file_opens_with_xarray(tmp_path):
 
 def test_failed_static_run_still_opens(static_result, tmp_path):
     """A run stopped early (fewer points than the path asks) keeps one point per value written."""
-    result = static_result
-    short = dataclasses.replace(
-        result,
-        solution=type(result.solution)(
-            force=result.solution.force[:2],
-            deflection=result.solution.deflection[:2],
-            rippled_length=result.solution.rippled_length[:2],
-            extras={k: v[:2] for k, v in result.solution.extras.items()},
-            units=result.solution.units,
-        ),
-        status=d.Status.FAILED,
-        message="test stop",
-    )
+    short = stopped_early(static_result, 2, "test stop")
     groups = _open_all(d.save(short, tmp_path / "short.h5"))
     assert groups["path"].sizes["point"] == 2 and groups["path"]["force"].shape == (2,)

@@ -14,110 +14,20 @@ import shutil
 import h5py
 import numpy as np
 import pytest
+from catalogue import cantilever, dynamic_cantilever, resonance, resonance_result, stopped_early, study_result
 
 import dynelastica as d
 from dynelastica._beam.mesh import GAUSS_WEIGHTS
 from dynelastica._dynamics.simulate import Trajectory
-from dynelastica._resonance.backbone import Backbone
-from dynelastica._resonance.sweep_record import Sweep, peak
+from dynelastica._resonance.sweep_record import peak
 
-STATIC = """
-problem = "cantilever"
-law = "frictional"
-[tube]
-preset = "20-walled"
-[geometry]
-load_at = 112.0
-length = 150.0
-[path]
-force = [0.0, 30.0]
-points = 2
-"""
-
-# the cantilever of STATIC driven along the same path, on a two-element mesh for a short time (no
-# [modal] table: the modal frequencies are read back in the hand-built phase-state result)
-DYNAMIC = """
-mode = "dynamic"
-problem = "cantilever"
-law = "harmonic"
-[tube]
-preset = "20-walled"
-[geometry]
-load_at = 112.0
-length = 150.0
-[discretisation]
-elements = 2
-[dynamics]
-duration = 50.0
-damping = 4e-3
-saves = 6
-progress = false
-[path]
-force = [0.0, 30.0]
-points = 2
-"""
-
-# a law with a phase state, free vibration (no path): only parsed, its result is built by hand
-# (with modal frequencies, which the solved DYNAMIC scene does not ask for)
-PHASE = """
-mode = "dynamic"
-problem = "cantilever"
-law = "frictional"
-[tube]
-preset = "20-walled"
-[geometry]
-length = 150.0
-[discretisation]
-elements = 2
-[dynamics]
-duration = 50.0
-progress = false
-"""
-
-RESONANCE = """
-mode = "dynamic"
-problem = "cantilever"
-law = "energetic"
-[tube]
-preset = "20-walled"
-[geometry]
-length = 200.0
-[discretisation]
-elements = 2
-[dynamics]
-progress = false
-[resonance]
-amplitudes = [1.0, 10.0, 30.0]
-[drive]
-force_amplitude = 1e-4
-frequency_range = [1e-3, 3e-3]
-sweep_rate = 1e-9
-"""
-
-MODAL = """
-mode = "dynamic"
-problem = "cantilever"
-law = "energetic"
-[tube]
-preset = "20-walled"
-[geometry]
-length = 200.0
-[discretisation]
-elements = 2
-[dynamics]
-progress = false
-[resonance]
-method = "modal"
-biases = [0.0, 0.01]
-"""
-
-SIZE_EFFECT = """
-problem = "size-effect"
-law = "energetic"
-[study]
-tubes = ["20-walled", "10-walled"]
-points = 4
-"""
+#: the cantilever's static scene, and the same tube driven along its path on two elements for a short
+#: time (no [modal] table: the modal frequencies are read back in the hand-built phase-state result)
+STATIC = cantilever(points=2)
+DYNAMIC = dynamic_cantilever("harmonic", 2, 50.0, path_points=2, dynamics={"damping": 4e-3, "saves": 6})
+#: a law with a phase state, free vibration: only parsed, its result is built by hand
+PHASE = dynamic_cantilever("frictional", 2, 50.0, path_points=None)
+STATIC_TEXT = d.parse_scene(STATIC).text
 
 
 def _same(loaded, original) -> None:
@@ -177,16 +87,8 @@ def test_static_round_trip(static_result, tmp_path):
 
 def test_failed_static_run_round_trip(static_result, tmp_path):
     """A run stopped early: its status, message and shorter arrays come back; no harmonic, no shapes."""
-    solution = type(static_result.solution)(
-        force=static_result.solution.force[:2],
-        deflection=static_result.solution.deflection[:2],
-        rippled_length=static_result.solution.rippled_length[:2],
-        extras={k: v[:2] for k, v in static_result.solution.extras.items()},
-        units=static_result.solution.units,
-    )
-    short = d.StaticResult(
-        static_result.scene, static_result.path, solution, None, None, d.Status.FAILED, "stopped at point 2"
-    )
+    short = stopped_early(static_result, 2, "stopped at point 2")
+    solution = short.solution
     loaded = d.load(d.save(short, tmp_path / "short.h5"))
     _same_header(loaded, short)
     _same_path(loaded.solution, solution)
@@ -265,73 +167,9 @@ def test_dynamic_phase_state_round_trip(tmp_path):
         np.testing.assert_array_equal(f["phase/boundaries"][()], g["phase/boundaries"][()])
 
 
-def _sweep() -> Sweep:
-    grid = np.linspace(1e-3, 3e-3, 5)
-    return Sweep(
-        drive_frequency=grid,
-        amplitude_up=np.array([1.0, 2.0, 5.0, 2.0, np.nan]),
-        amplitude_down=np.ones(5),
-        cycle_frequency_up=grid,
-        cycle_amplitude_up=np.ones(5),
-        cycle_frequency_down=grid,
-        cycle_amplitude_down=np.ones(5),
-        time_up=np.arange(3.0),
-        tip_up=np.zeros(3),
-        time_down=np.arange(3.0),
-        tip_down=np.zeros(3),
-        force_amplitude=1e-4,
-        frequency_range=(1e-3, 3e-3),
-        sweep_rate=1e-9,
-        duration=2e-3 / 1e-9,
-        solver="verlet",
-        dt=0.05,
-        steps_up=10,
-        steps_down=12,
-        wall_time=1.0,
-        start="steady",
-        status="up sweep: stopped at t = 3 ps",
-    )
-
-
-def _resonance_result() -> d.ResonanceResult:
-    nan = np.nan
-    harmonic_omega = np.array([2e-3, 2e-3, nan])
-    harmonic = Backbone(
-        amplitude=np.array([1.0, 10.0, 30.0]),
-        angular_frequency=harmonic_omega,
-        linear_angular_frequency=2e-3,
-        converged=np.isfinite(harmonic_omega),
-        peak_curvature=np.ones(3),
-        residual=np.ones(3),
-        iterations=np.ones(3, dtype=int),
-        initial=np.zeros((3, 8)),
-        method="shooting",
-        wall_time=1.0,
-    )
-    return d.ResonanceResult(
-        scene=d.parse_scene(RESONANCE),
-        amplitude=np.array([1.0, 10.0, nan]),
-        angular_frequency=np.array([2e-3, 1.9e-3, nan]),
-        damping_ratio=np.array([0.0, 1e-3, nan]),
-        method="shooting+ring-down",
-        point_method=("shooting", "ring-down", "not converged"),
-        linear_angular_frequency=2e-3,
-        euler_bernoulli=2.1e-3,
-        rippling_amplitude=5.0,
-        harmonic=harmonic,
-        bias=None,
-        bias_angular_frequency=None,
-        bias_deflection=None,
-        sweep=_sweep(),
-        wall_time=3.0,
-        status=d.Status.FAILED,
-        message="no frequency found at 30 nm; sweep: up sweep: stopped at t = 3 ps",
-    )
-
-
 def _modal_result() -> d.ResonanceResult:
     return d.ResonanceResult(
-        scene=d.parse_scene(MODAL),
+        scene=d.parse_scene(resonance(resonance={"method": "modal", "biases": [0.0, 0.01]})),
         amplitude=np.zeros(0),
         angular_frequency=np.zeros(0),
         damping_ratio=None,
@@ -354,7 +192,7 @@ _RESONANCE_ARRAYS += ("bias_angular_frequency", "bias_deflection")
 _RESONANCE_VALUES = ("method", "point_method", "linear_angular_frequency", "euler_bernoulli", "wall_time")
 
 
-@pytest.mark.parametrize("build", [_resonance_result, _modal_result], ids=["backbone+sweep", "modal"])
+@pytest.mark.parametrize("build", [resonance_result, _modal_result], ids=["backbone+sweep", "modal"])
 def test_resonance_round_trip(build, tmp_path):
     original = build()
     for loaded in _round_trip(original, tmp_path):
@@ -373,7 +211,7 @@ def test_resonance_round_trip(build, tmp_path):
 
 
 def test_resonance_harmonic_and_sweep_placeholders(tmp_path):
-    original = _resonance_result()
+    original = resonance_result()
     loaded = d.load(d.save(original, tmp_path / "resonance.h5"))
     h, oh = loaded.harmonic, original.harmonic
     _same(h.amplitude, oh.amplitude)
@@ -391,22 +229,8 @@ def test_resonance_harmonic_and_sweep_placeholders(tmp_path):
 
 
 def test_size_effect_round_trip(tmp_path):
-    entries = []
-    for name in ("20-walled", "10-walled"):  # the scene's order, not the file's alphabetical one
-        deflection = np.linspace(0.0, 10.0, 5)
-        entries.append(
-            d.SizeEffectEntry(
-                tube=d.Tube.from_preset(name),
-                half_span=50.0 if name == "20-walled" else 30.0,
-                deflection=deflection,
-                force=0.9 * deflection,
-                harmonic_force=deflection,
-                rippled_length=np.array([0.0, 0.0, 1.0, 2.0, np.nan]),
-                nucleation_deflection=2.0,
-                nucleation_force=2.5,
-            )
-        )
-    original = d.StudyResult(scene=d.parse_scene(SIZE_EFFECT), entries=entries)
+    original = study_result(("20-walled", "10-walled"))  # the scene's order, not the file's alphabetical one
+    entries = original.entries
     for loaded in _round_trip(original, tmp_path):
         _same_header(loaded, original)
         assert [e.tube for e in loaded.entries] == [e.tube for e in entries]
@@ -433,7 +257,7 @@ def test_missing_file(tmp_path):
 
 def test_not_an_hdf5_file(tmp_path):
     path = tmp_path / "scene.h5"
-    path.write_text(STATIC)
+    path.write_text(STATIC_TEXT)
     with pytest.raises(d.DynelasticaError, match="is not an HDF5 file") as error:
         d.load(path)
     assert str(path) in str(error.value)
@@ -443,7 +267,7 @@ def test_not_a_results_file(tmp_path):
     path = tmp_path / "other.h5"
     with h5py.File(path, "w") as f:
         f["data"] = np.arange(3)
-        f.attrs["scene"] = STATIC  # but no problem
+        f.attrs["scene"] = STATIC_TEXT  # but no problem
     with pytest.raises(d.DynelasticaError, match="not a dynelastica results file.*problem") as error:
         d.load(path)
     assert str(path) in str(error.value)
@@ -462,7 +286,7 @@ def _old_status(f):
 
 
 def _bad_scene(f):
-    f.attrs["scene"] = STATIC.replace("20-walled", "25-walled")
+    f.attrs["scene"] = STATIC_TEXT.replace("20-walled", "25-walled")
 
 
 @pytest.mark.parametrize(
