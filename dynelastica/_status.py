@@ -30,10 +30,6 @@ class Status(enum.StrEnum):
     INTERRUPTED = "interrupted"
 
     @property
-    def ok(self) -> bool:
-        return self is Status.COMPLETE
-
-    @property
     def exit_code(self) -> int:
         """The CLI's exit code for a run that wrote its file (2, a malformed scene, writes none)."""
         return EXIT_CODES[self]

@@ -19,6 +19,7 @@ LAYERS = {
     "dynelastica._status": 0,
     "dynelastica._jax": 0,
     "dynelastica._custom_types": 0,
+    "dynelastica._numerics": 0,
     "dynelastica._tube": 1,
     "dynelastica._bending": 1,
     "kinetics": 1,

@@ -12,6 +12,7 @@ from jaxtyping import Array, Float
 from .._beam.beam import Beam
 from .._beam.modal import modal_analysis
 from .._errors import DynelasticaError, SolverError
+from .._numerics.continuation import ContinuationOptions, natural_parameter
 from .system import MechanicalSystem
 
 
@@ -102,15 +103,25 @@ def static_equilibrium(
     q = beam.rest() if q0 is None else jnp.asarray(q0)
     scale = jnp.maximum(1.0, jnp.max(jnp.abs(system.external_force(t, q))))
     time = jnp.asarray(t, dtype=float)
+
+    def solve(fraction, history):
+        start = history[-1][1]
+        q_new, residual = _equilibrium_step(system, start, time, jnp.asarray(fraction), scale)
+        if not float(residual) < EQUILIBRIUM_TOLERANCE:
+            q_new, residual = _equilibrium_step(system, start, time, jnp.asarray(fraction), scale, True)
+        return q_new, float(residual) < EQUILIBRIUM_TOLERANCE, float(residual)
+
+    # natural-parameter continuation in the load fraction, fixed increments (no halving: a failed
+    # increment is the caller's to refine, e.g. with more ``substeps``)
+    history = [(ramp_from, q)]
     for k in range(1, substeps + 1):
-        fraction = jnp.asarray(ramp_from + (1.0 - ramp_from) * k / substeps)
-        q_new, residual = _equilibrium_step(system, q, time, fraction, scale)
-        if not float(residual) < EQUILIBRIUM_TOLERANCE:
-            q_new, residual = _equilibrium_step(system, q, time, fraction, scale, True)
-        if not float(residual) < EQUILIBRIUM_TOLERANCE:
+        (q, ok, residual), _ = natural_parameter(
+            solve, history, ramp_from + (1.0 - ramp_from) * k / substeps, ContinuationOptions(max_halvings=0)
+        )
+        if not ok:
             raise SolverError(
                 f"static initial state: Newton and Dogleg did not converge at load fraction {k}/{substeps} "
-                f"(scaled residual {float(residual):.2e})"
+                f"(scaled residual {residual:.2e})"
             )
-        q = q_new
+        history.append((ramp_from + (1.0 - ramp_from) * k / substeps, q))
     return q

@@ -90,6 +90,35 @@ def backbone(
     with ``stop_on_failure`` the larger amplitudes are not tried (they stay unconverged). A failed
     step is halved (from the last orbit found) up to ``refinements`` times (default 5, as the scene
     route: without it a 30-walled 300 nm harmonic cantilever failed the 5 → 15 nm step)."""
+    amplitudes = checked_amplitudes(amplitudes)
+    problem = shooting_problem(system, modes, steps) if problem is None else problem
+    start = time.perf_counter()
+    n = amplitudes.size
+    columns = dict(peak=amplitudes.copy(), omega=np.full(n, np.nan), ok=np.zeros(n, dtype=bool))
+    columns.update(
+        residual=np.full(n, np.nan), curvature=np.full(n, np.nan), iterations=np.zeros(n, dtype=int)
+    )
+    columns.update(initial=np.full((n, system.beam.dofs), np.nan))
+    order = np.argsort(amplitudes)
+    if progress and n > 1:
+        from tqdm.auto import tqdm
+
+        order = tqdm(order, desc="backbone", leave=False)
+    history: list[tuple[float, np.ndarray]] = []
+    for k in order:
+        if history is None and stop_on_failure:  # a failure: the larger amplitudes are not tried
+            continue
+        history = _orbit_into(columns, k, problem, history or [], amplitudes[k], refinements)
+    c = columns
+    method = "shooting" if modes is None else f"shooting ({modes} modes)"
+    return Backbone(
+        c["peak"], c["omega"], float(problem.omega1), c["ok"], c["curvature"], c["residual"], c["iterations"],
+        c["initial"], method, time.perf_counter() - start,
+    )  # fmt: skip
+
+
+def checked_amplitudes(amplitudes) -> np.ndarray:
+    """The requested tip amplitudes as an array, or an error naming the scene key."""
     amplitudes = np.asarray(amplitudes, dtype=float)
     if (
         amplitudes.ndim != 1
@@ -100,56 +129,24 @@ def backbone(
         raise DynelasticaError(
             f"resonance.amplitudes must be a non-empty list of tip amplitudes > 0 nm; got {amplitudes!r}"
         )
-    order = np.argsort(amplitudes)
-    problem = shooting_problem(system, modes, steps) if problem is None else problem
-    start = time.perf_counter()
-    n = amplitudes.size
-    omega = np.full(n, np.nan)
-    peak = np.full(n, np.nan)
-    ok = np.zeros(n, dtype=bool)
-    residual = np.full(n, np.nan)
-    curvature = np.full(n, np.nan)
-    iterations = np.zeros(n, dtype=int)
-    initial = np.full((n, system.beam.dofs), np.nan)
-    history: list[tuple[float, np.ndarray]] = []
-    iterator = order
-    if progress and n > 1:
-        from tqdm.auto import tqdm
+    return amplitudes
 
-        iterator = tqdm(order, desc="backbone", leave=False)
-    failed = False
-    for k in iterator:
-        a = amplitudes[k]
-        if failed and stop_on_failure:
-            peak[k] = a
-            continue
-        x, converged, its, res, tip_peak, kappa = _continued_orbit(problem, history, a, refinements)
-        iterations[k], residual[k] = int(its), float(res)
-        if converged:
-            x = np.asarray(x)
-            ok[k] = True
-            omega[k] = np.pi / float(problem.period_half(x))
-            peak[k] = float(tip_peak)
-            curvature[k] = float(kappa)
-            initial[k] = np.asarray(problem.configuration(jnp.asarray(x), a))
-            history.append((a, x))
-        else:
-            peak[k] = a
-            history = []
-            failed = True
-    method = "shooting" if modes is None else f"shooting ({modes} modes)"
-    return Backbone(
-        peak,
-        omega,
-        float(problem.omega1),
-        ok,
-        curvature,
-        residual,
-        iterations,
-        initial,
-        method,
-        time.perf_counter() - start,
-    )
+
+def _orbit_into(columns: dict, k: int, problem: _Shooting, history: list, a: float, refinements: int):
+    """Solve the orbit at amplitude ``a`` into row ``k`` of ``columns``; returns the continuation
+    history to go on with (None after a failure: the next amplitude restarts from the linear mode)."""
+    x, converged, its, res, tip_peak, kappa = _continued_orbit(problem, history, a, refinements)
+    columns["iterations"][k], columns["residual"][k] = int(its), float(res)
+    if not converged:
+        return None
+    x = np.asarray(x)
+    columns["ok"][k] = True
+    columns["omega"][k] = np.pi / float(problem.period_half(x))
+    columns["peak"][k] = float(tip_peak)
+    columns["curvature"][k] = float(kappa)
+    columns["initial"][k] = np.asarray(problem.configuration(jnp.asarray(x), a))
+    history.append((a, x))
+    return history
 
 
 def batched_orbits(

@@ -14,22 +14,18 @@ import optimistix as optx
 
 from .._dynamics.system import MechanicalSystem
 from .._errors import DynelasticaError
+from .._numerics.continuation import ArclengthStep, ContinuationOptions
 from .shooting import NEWTON_TOL, _continued_orbit, _Shooting, shooting_problem
 
 #: Newton iterations allowed per arclength corrector
 ARCLENGTH_NEWTON_STEPS = 10
-#: a corrector that took at most this many Newton iterations grows the next step by ARCLENGTH_GROWTH
-ARCLENGTH_EASY = 3
-ARCLENGTH_GROWTH = 1.5
-#: a failed corrector halves the step; below this fraction of the first step one leap (a step of
-#: ``max_step``) is tried, and if it fails too the continuation stops
-ARCLENGTH_MIN_FRACTION = 1e-3
-#: a corrector that lands farther than this many steps from its predictor (45° off the tangent) is
-#: rejected: it has jumped to a neighbouring family. Past rippling the energetic orbits crowd (measured,
-#: 20-walled, 200 nm, 8 elements: past the 20.02 nm fold, solutions 2.4–3.9 steps off the tangent for
-#: steps of 3e-4 … 3e-3; with 2.0 here a first step of 0.0136 from 19.25 nm jumped to a family whose
-#: tip overshoots its turning amplitude, folding 6 times within 19.64–19.67 nm)
-ARCLENGTH_MAX_CORRECTION = 1.0
+#: the branch's step control. ``max_correction`` = 1 step (45° off the tangent): past rippling the
+#: energetic orbits crowd (measured, 20-walled, 200 nm, 8 elements: past the 20.02 nm fold, solutions
+#: 2.4–3.9 steps off the tangent for steps of 3e-4 … 3e-3; with 2.0 a first step of 0.0136 from
+#: 19.25 nm jumped to a family whose tip overshoots its turning amplitude, folding 6 times)
+ARCLENGTH_OPTIONS = ContinuationOptions(
+    growth=1.5, easy_iterations=3, min_step_fraction=1e-3, max_correction=1.0
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -170,6 +166,163 @@ def _folds(s, amplitude, omega):
     return np.asarray(folds), np.asarray(frequencies), np.asarray(index, dtype=int)
 
 
+def _start_amplitudes(start) -> np.ndarray:
+    if isinstance(start, Branch):
+        good = np.flatnonzero(start.converged)
+        if good.size < 2:
+            raise DynelasticaError("branch start: a Branch to extend needs two converged points")
+        return start.amplitude[good[-2:]]
+    amplitudes = np.asarray(start, dtype=float)
+    if (
+        amplitudes.shape != (2,)
+        or not np.all(np.isfinite(amplitudes))
+        or not np.all(amplitudes > 0)
+        or amplitudes[0] == amplitudes[1]
+    ):
+        raise DynelasticaError(
+            f"branch start must be two distinct tip amplitudes > 0 nm (or a Branch); got {start!r}"
+        )
+    return amplitudes
+
+
+def _check(start_amplitudes, max_points, max_amplitude, min_amplitude, **positive) -> float:
+    """Validate :func:`branch`'s arguments; returns the minimum amplitude (nm)."""
+    if isinstance(max_points, bool) or not isinstance(max_points, (int, np.integer)) or max_points < 1:
+        raise DynelasticaError(f"branch max_points must be an integer ≥ 1; got {max_points!r}")
+    for name, value in positive.items():
+        if value is not None and not (np.isfinite(value) and value > 0):
+            raise DynelasticaError(f"branch {name} must be finite and > 0; got {value!r}")
+    if not max_amplitude > start_amplitudes.max():
+        raise DynelasticaError(
+            f"branch max_amplitude must exceed the start amplitudes ({start_amplitudes.max():g} nm); "
+            f"got {max_amplitude!r}"
+        )
+    min_amplitude = 0.5 * start_amplitudes.min() if min_amplitude is None else float(min_amplitude)
+    if not 0 < min_amplitude < start_amplitudes.min():
+        raise DynelasticaError(
+            f"branch min_amplitude must be in (0, {start_amplitudes.min():g}) nm; got {min_amplitude!r}"
+        )
+    return min_amplitude
+
+
+def _points_of(previous: Branch):
+    """The converged points of a Branch to extend, as the follower's tuples, and its leaps."""
+    good = np.flatnonzero(previous.converged)
+    points = [
+        (
+            previous.unknowns[k],
+            True,
+            int(previous.iterations[k]),
+            float(previous.residual[k]),
+            float(previous.peak_amplitude[k]),
+            float(previous.peak_curvature[k]),
+            float(previous.step[k]),
+            previous.tangent[k],
+        )
+        for k in good
+    ]
+    leaps = [int(np.searchsorted(good, k)) for k in previous.leaps if previous.converged[k]]
+    return points, leaps
+
+
+def _start_points(problem: _Shooting, start_amplitudes, scale):
+    """The two start orbits, by natural-parameter continuation (halving allowed), with their secant
+    as the first predictor's tangent (null-vector tangents from then on)."""
+    history: list[tuple[float, np.ndarray]] = []
+    points = []
+    for a in start_amplitudes:  # in the direction of travel
+        x, ok, its, res, tip_peak, kappa = _continued_orbit(problem, history, float(a), 5)
+        if not ok:
+            raise DynelasticaError(
+                f"branch start: no orbit found at {a:g} nm (start where backbone converges)"
+            )
+        history.append((float(a), np.asarray(x)))
+        z = np.concatenate([np.asarray(x), [a / scale]])
+        points.append([z, True, int(its), float(res), float(tip_peak), float(kappa), 0.0, None])
+    secant = points[1][0] - points[0][0]
+    for p in points:
+        p[7] = secant / np.linalg.norm(secant)
+    return [tuple(p) for p in points], float(np.linalg.norm(secant))
+
+
+def _follow(problem, points, leaps, control: ArclengthStep, scale, max_points, amplitude_range, progress):
+    """Add up to ``max_points`` points to ``points`` (in place); returns (why it stopped, attempts)."""
+    min_amplitude, max_amplitude = amplitude_range
+    stop, target, attempts = "max_points", len(points) + max_points, 0
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=max_points, desc="branch", leave=False)
+    while len(points) < target:
+        z1, tangent, ds = points[-1][0], points[-1][7], control.step
+        predicted = z1 + ds * tangent
+        z, ok, n_its, res, tip_peak, kappa, new_tangent = _solve_arclength(
+            problem, jnp.asarray(predicted), jnp.asarray(tangent), jnp.asarray(scale)
+        )
+        attempts += 1
+        z, new_tangent = np.asarray(z), np.asarray(new_tangent)
+        point = (z, True, int(n_its), float(res), float(tip_peak), float(kappa), ds, new_tangent)
+        if not (bool(ok) and float(np.linalg.norm(z - predicted)) <= control.options.max_correction * ds):
+            if not control.reject():  # the leap failed too
+                points.append((z, False, *point[2:]))
+                stop = "min_step"
+                break
+            continue
+        if control.accept(int(n_its)):
+            leaps.append(len(points))
+        points.append(point)
+        if bar is not None:
+            bar.update(1)
+        a = scale * z[-1]
+        if a > max_amplitude or a < min_amplitude:
+            stop = "max_amplitude" if a > max_amplitude else "min_amplitude"
+            break
+    if bar is not None:
+        bar.close()
+    return stop, attempts
+
+
+def _result(problem: _Shooting, points, leaps, scale, stop, attempts, wall_time) -> Branch:
+    zs = np.stack([p[0] for p in points])
+    tangents = np.stack([p[7] for p in points])
+    converged = np.asarray([p[1] for p in points])
+    amplitude = scale * zs[:, -1]
+    omega = np.pi / (float(problem.tau0) * (1.0 + zs[:, -2]))
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(zs, axis=0), axis=1))])
+    initial = np.stack([np.asarray(problem.configuration(jnp.asarray(z[:-1]), scale * z[-1])) for z in zs])
+    good = np.flatnonzero(converged)
+    folds, fold_omega, fold_index = _folds(s[good], amplitude[good], omega[good])
+    method = "pseudo-arclength shooting"
+    if problem.shapes is not None:
+        method += f" ({problem.shapes.shape[1]} modes)"
+    return Branch(
+        amplitude=amplitude,
+        peak_amplitude=np.asarray([p[4] for p in points]),
+        angular_frequency=omega,
+        linear_angular_frequency=float(problem.omega1),
+        arclength=s,
+        step=np.asarray([p[6] for p in points]),
+        converged=converged,
+        residual=np.asarray([p[3] for p in points]),
+        iterations=np.asarray([p[2] for p in points], dtype=int),
+        peak_curvature=np.asarray([p[5] for p in points]),
+        initial=initial,
+        unknowns=zs,
+        tangent=tangents,
+        amplitude_slope=scale * tangents[:, -1],
+        folds=folds,
+        fold_frequencies=fold_omega,
+        fold_index=good[fold_index],
+        amplitude_scale=scale,
+        leaps=np.asarray(leaps, dtype=int),
+        stop=stop,
+        attempts=attempts,
+        method=method,
+        wall_time=wall_time,
+    )
+
+
 def branch(
     system: MechanicalSystem,
     start,
@@ -196,13 +349,13 @@ def branch(
     Newton (Jacobian by forward-mode autodiff through the flow, as :func:`backbone`), the n shooting
     equations plus the arclength condition t·(z − z_pred) = 0, where t is the family's unit tangent
     at the last point (the null vector of the n × (n + 1) shooting Jacobian there, oriented along the
-    travel) and z_pred = z_k + Δs t. A failed corrector (or one that lands more than
-    ``ARCLENGTH_MAX_CORRECTION`` Δs from its predictor: another family) halves Δs; below
-    ``ARCLENGTH_MIN_FRACTION`` of the first step one leap of ``max_step`` is tried (recorded in
-    ``leaps``), and if it fails the continuation stops. A corrector that took ≤ ``ARCLENGTH_EASY``
-    iterations grows the next Δs by ``ARCLENGTH_GROWTH``, up to ``max_step``. A fold is where ΔA
-    changes sign along the branch. Each point costs its Newton iterations plus one Jacobian (the
-    tangent) and one sampled flow (the tip peak).
+    travel) and z_pred = z_k + Δs t. The step control is the continuation toolkit's
+    (``ARCLENGTH_OPTIONS``): a failed corrector (or one that lands more than ``max_correction`` Δs
+    from its predictor: another family) halves Δs; below ``min_step_fraction`` of the first step one
+    leap of ``max_step`` is tried (recorded in ``leaps``), and if it fails the continuation stops; an
+    easy corrector grows the next Δs, up to ``max_step``. A fold is where ΔA changes sign along the
+    branch. Each point costs its Newton iterations plus one Jacobian (the tangent) and one sampled
+    flow (the tip peak).
 
     Args:
         system: a conservative cantilever (harmonic or energetic law, no damping).
@@ -221,162 +374,26 @@ def branch(
     Returns:
         :class:`Branch`: every point followed, with its folds.
     """
+    # (over 60 lines only by this docstring: the body is the steps above, each a helper)
     previous = start if isinstance(start, Branch) else None
-    if previous is not None:
-        good = np.flatnonzero(previous.converged)
-        if good.size < 2:
-            raise DynelasticaError("branch start: a Branch to extend needs two converged points")
-        start_amplitudes = previous.amplitude[good[-2:]]
-    else:
-        start_amplitudes = np.asarray(start, dtype=float)
-        if (
-            start_amplitudes.shape != (2,)
-            or not np.all(np.isfinite(start_amplitudes))
-            or not np.all(start_amplitudes > 0)
-            or start_amplitudes[0] == start_amplitudes[1]
-        ):
-            raise DynelasticaError(
-                f"branch start must be two distinct tip amplitudes > 0 nm (or a Branch); got {start!r}"
-            )
-    if isinstance(max_points, bool) or not isinstance(max_points, (int, np.integer)) or max_points < 1:
-        raise DynelasticaError(f"branch max_points must be an integer ≥ 1; got {max_points!r}")
-    for name, value in (
-        ("arclength_step", arclength_step),
-        ("max_step", max_step),
-        ("amplitude_scale", amplitude_scale),
-    ):
-        if value is not None and not (np.isfinite(value) and value > 0):
-            raise DynelasticaError(f"branch {name} must be finite and > 0; got {value!r}")
-    if not max_amplitude > start_amplitudes.max():
-        raise DynelasticaError(
-            f"branch max_amplitude must exceed the start amplitudes ({start_amplitudes.max():g} nm); "
-            f"got {max_amplitude!r}"
-        )
-    min_amplitude = 0.5 * start_amplitudes.min() if min_amplitude is None else float(min_amplitude)
-    if not 0 < min_amplitude < start_amplitudes.min():
-        raise DynelasticaError(
-            f"branch min_amplitude must be in (0, {start_amplitudes.min():g}) nm; got {min_amplitude!r}"
-        )
+    start_amplitudes = _start_amplitudes(start)
+    min_amplitude = _check(
+        start_amplitudes, max_points, max_amplitude, min_amplitude,
+        arclength_step=arclength_step, max_step=max_step, amplitude_scale=amplitude_scale,
+    )  # fmt: skip
     problem = shooting_problem(system, modes, steps) if problem is None else problem
     begin = time.perf_counter()
-    points = []  # (z, ok, iterations, residual, peak, curvature, step, tangent)
-    leaps: list[int] = []
     if previous is not None:
-        scale = previous.amplitude_scale
-        for k in good:
-            points.append(
-                (
-                    previous.unknowns[k],
-                    True,
-                    int(previous.iterations[k]),
-                    float(previous.residual[k]),
-                    float(previous.peak_amplitude[k]),
-                    float(previous.peak_curvature[k]),
-                    float(previous.step[k]),
-                    previous.tangent[k],
-                )
-            )
-        leaps = [int(np.searchsorted(good, k)) for k in previous.leaps if previous.converged[k]]
-        ds = float(previous.step[good[-1]]) if arclength_step is None else float(arclength_step)
-        attempts = previous.attempts
+        scale, attempts = previous.amplitude_scale, previous.attempts
+        points, leaps = _points_of(previous)
+        ds = float(previous.step[np.flatnonzero(previous.converged)[-1]])
     else:
         scale = float(start_amplitudes[0]) if amplitude_scale is None else float(amplitude_scale)
-        history: list[tuple[float, np.ndarray]] = []
-        for a in start_amplitudes:  # in the direction of travel, by continuation (halving allowed)
-            x, ok, its, res, tip_peak, kappa = _continued_orbit(problem, history, float(a), 5)
-            if not ok:
-                raise DynelasticaError(
-                    f"branch start: no orbit found at {a:g} nm (start where backbone converges)"
-                )
-            history.append((float(a), np.asarray(x)))
-            z = np.concatenate([np.asarray(x), [a / scale]])
-            points.append([z, True, int(its), float(res), float(tip_peak), float(kappa), 0.0, None])
-        secant = points[1][0] - points[0][0]
-        for p in points:  # the first predictor is the secant (null-vector tangents from then on)
-            p[7] = secant / np.linalg.norm(secant)
-        points = [tuple(p) for p in points]
-        ds = float(np.linalg.norm(secant)) if arclength_step is None else float(arclength_step)
-        attempts = 0
-    ds_first = ds
-    ds_max = 2 * ds if max_step is None else float(max_step)
-    stop, target, leaping = "max_points", len(points) + max_points, False
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=max_points, desc="branch", leave=False)
-    while len(points) < target:
-        z1, tangent = points[-1][0], points[-1][7]
-        predicted = z1 + ds * tangent
-        z, ok, n_its, res, tip_peak, kappa, new_tangent = _solve_arclength(
-            problem, jnp.asarray(predicted), jnp.asarray(tangent), jnp.asarray(scale)
-        )
-        attempts += 1
-        z, new_tangent = np.asarray(z), np.asarray(new_tangent)
-        ok = bool(ok) and float(np.linalg.norm(z - predicted)) <= ARCLENGTH_MAX_CORRECTION * ds
-        if not ok:
-            if leaping:  # the leap failed too
-                points.append(
-                    (z, False, int(n_its), float(res), float(tip_peak), float(kappa), ds, new_tangent)
-                )
-                stop = "min_step"
-                break
-            ds *= 0.5
-            if ds < ARCLENGTH_MIN_FRACTION * ds_first:
-                ds, leaping = ds_max, True  # stalled: one leap of the largest step
-            continue
-        if leaping:
-            leaps.append(len(points))
-        leaping = False
-        points.append((z, True, int(n_its), float(res), float(tip_peak), float(kappa), ds, new_tangent))
-        if bar is not None:
-            bar.update(1)
-        if int(n_its) <= ARCLENGTH_EASY:
-            ds = min(ds * ARCLENGTH_GROWTH, ds_max)
-        a = scale * z[-1]
-        if a > max_amplitude:
-            stop = "max_amplitude"
-            break
-        if a < min_amplitude:
-            stop = "min_amplitude"
-            break
-    if bar is not None:
-        bar.close()
-    zs = np.stack([p[0] for p in points])
-    tangents = np.stack([p[7] for p in points])
-    converged = np.asarray([p[1] for p in points])
-    amplitude = scale * zs[:, -1]
-    slope = scale * tangents[:, -1]
-    omega = np.pi / (float(problem.tau0) * (1.0 + zs[:, -2]))
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(zs, axis=0), axis=1))])
-    initial = np.stack([np.asarray(problem.configuration(jnp.asarray(z[:-1]), scale * z[-1])) for z in zs])
-    good = np.flatnonzero(converged)
-    folds, fold_omega, fold_index = _folds(s[good], amplitude[good], omega[good])
-    method = "pseudo-arclength shooting"
-    if problem.shapes is not None:
-        method += f" ({problem.shapes.shape[1]} modes)"
-    return Branch(
-        amplitude=amplitude,
-        peak_amplitude=np.asarray([p[4] for p in points]),
-        angular_frequency=omega,
-        linear_angular_frequency=float(problem.omega1),
-        arclength=s,
-        step=np.asarray([p[6] for p in points]),
-        converged=converged,
-        residual=np.asarray([p[3] for p in points]),
-        iterations=np.asarray([p[2] for p in points], dtype=int),
-        peak_curvature=np.asarray([p[5] for p in points]),
-        initial=initial,
-        unknowns=zs,
-        tangent=tangents,
-        amplitude_slope=slope,
-        folds=folds,
-        fold_frequencies=fold_omega,
-        fold_index=good[fold_index],
-        amplitude_scale=scale,
-        leaps=np.asarray(leaps, dtype=int),
-        stop=stop,
-        attempts=attempts,
-        method=method,
-        wall_time=(previous.wall_time if previous is not None else 0.0) + time.perf_counter() - begin,
+        (points, ds), leaps, attempts = _start_points(problem, start_amplitudes, scale), [], 0
+    ds = ds if arclength_step is None else float(arclength_step)
+    control = ArclengthStep(ds, 2 * ds if max_step is None else float(max_step), ARCLENGTH_OPTIONS)
+    stop, new_attempts = _follow(
+        problem, points, leaps, control, scale, max_points, (min_amplitude, max_amplitude), progress
     )
+    wall = (previous.wall_time if previous is not None else 0.0) + time.perf_counter() - begin
+    return _result(problem, points, leaps, scale, stop, attempts + new_attempts, wall)

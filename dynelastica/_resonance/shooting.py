@@ -16,6 +16,7 @@ from .._dynamics.initial import mode_state, relax_axial, transverse_modes
 from .._dynamics.system import MechanicalSystem, MechanicalTerm, State
 from .._dynamics.verlet import VelocityVerlet
 from .._errors import DynelasticaError
+from .._numerics.continuation import ContinuationOptions, natural_parameter
 
 #: Newton tolerance on the (scaled, O(1)) unknowns. The residual floor is ~4e-10 (round-off through
 #: ~4e3 steps, Jacobian condition ~1e6); the step floor ~1e-8; the frequency, quadratically
@@ -169,26 +170,22 @@ def shooting_problem(
 
 def _continued_orbit(problem: _Shooting, history, a, refinements: int):
     """(x, converged, Newton iterations, residual, tip peak, peak curvature) of the orbit at ``a``,
-    from the continuation ``history`` [(amplitude, x), …] (intermediate orbits are appended to it)."""
-    target, halvings, its = a, 0, 0
-    while True:
+    from the continuation ``history`` [(amplitude, x), …] (intermediate orbits are appended to it).
+
+    Natural-parameter continuation in the amplitude with step halving (``refinements`` halvings):
+    past rippling the energetic orbits change fast (19 → 20 nm fails, 0.1–0.2 nm steps converge,
+    measured)."""
+
+    def solve(target, history):
         x, converged, n_its, res, tip_peak, kappa = _solve(
             problem, jnp.asarray(_predict(problem, history, target)), jnp.asarray(target)
         )
-        its += int(n_its)
-        if bool(converged):
-            if target == a:
-                break
-            history.append((target, np.asarray(x)))  # an intermediate orbit: continue from it
-            target = a
-            continue
-        if not history or halvings >= refinements:
-            break
-        # adaptive continuation: halve the step from the last orbit found (past rippling the
-        # energetic orbits change fast: 19 → 20 nm fails, 0.1–0.2 nm steps converge, measured)
-        target = history[-1][0] + 0.5 * (target - history[-1][0])
-        halvings += 1
-    return x, bool(converged), its, res, tip_peak, kappa
+        return np.asarray(x), bool(converged), (int(n_its), res, tip_peak, kappa)
+
+    (x, converged, (_, res, tip_peak, kappa)), attempts = natural_parameter(
+        solve, history, a, ContinuationOptions(max_halvings=refinements)
+    )
+    return x, converged, sum(info[0] for _, _, info in attempts), res, tip_peak, kappa
 
 
 def _predict(problem: _Shooting, history, a):

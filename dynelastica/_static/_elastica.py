@@ -26,6 +26,7 @@ import optimistix as optx
 
 from .._bending.phase_transforming import PhaseTransformingBending
 from .._material import QuasiStaticMaterial
+from .._numerics.complementarity import fischer_burmeister
 
 NODES = 24
 _X, _W = np.polynomial.legendre.leggauss(NODES)
@@ -74,10 +75,6 @@ def _profile(material: QuasiStaticMaterial, length, psi, alpha, theta_l, theta_b
     return rip_len, rip_len + smooth_len, x, y, m_b
 
 
-def _fischer_burmeister(a, b):
-    return a + b - jnp.sqrt(a**2 + b**2 + _FB_EPS**2)
-
-
 def _residual(unknowns, args):
     material, length, psi, target, control, boundary_old = args
     alpha, theta_l, theta_b = unknowns
@@ -91,9 +88,10 @@ def _residual(unknowns, args):
 
     sigma, sigma_old = rip / length, boundary_old / length
     g = m_b / scale
-    phase = _fischer_burmeister(
+    phase = fischer_burmeister(
         theta_b / psi,
         jnp.clip(sigma - sigma_old, norm(material.retreat_moment) - g, norm(material.advance_moment) - g),
+        _FB_EPS,
     )
     if control == "projected":  # tip displacement along the force direction = target (nm)
         condition = ((x - length) * jnp.cos(psi) + y * jnp.sin(psi) - target) / length

@@ -14,6 +14,7 @@ import optimistix as optx
 from .._bending.base import AbstractBendingLaw
 from .._custom_types import Scalar
 from .._material import QuasiStaticMaterial
+from .._numerics.complementarity import fischer_burmeister
 
 #: Non-dimensional moment used in place of an infinite threshold (harmonic law: never ripples).
 _MOMENT_CAP = 1e6
@@ -186,16 +187,6 @@ def _shoot(unknowns, load, problem: _Problem, bending, steps, adjoint):
     return end, alpha
 
 
-def _fischer_burmeister(a, b):
-    """a + b − √(a² + b² + ε²), as (2ab − ε²)/(a + b + √…) where a + b > 0 (no cancellation)."""
-    root = jnp.sqrt(a * a + b * b + _FB_EPS**2)
-    total = a + b
-    positive = total > 0
-    return jnp.where(
-        positive, (2 * a * b - _FB_EPS**2) / jnp.where(positive, total + root, 1.0), total - root
-    )
-
-
 def _evaluate(unknowns, params, steps, adjoint):
     """(residual, outputs) of one shot.
 
@@ -208,7 +199,7 @@ def _evaluate(unknowns, params, steps, adjoint):
     sigma, theta_b, m_b = unknowns[1], unknowns[2], unknowns[3]
     stay = jnp.clip(sigma - sigma_old, problem.m_retreat - m_b, problem.m_advance - m_b)
     x_tip, y_tip = end[2] + end[7], end[3] + end[8]
-    residuals = [end[0] - theta_b, end[1] - m_b, end[6], _fischer_burmeister(sigma, stay)]
+    residuals = [end[0] - theta_b, end[1] - m_b, end[6], fischer_burmeister(sigma, stay, _FB_EPS)]
     if problem.direction is not None:
         cx, cy = problem.direction
         residuals.append(cx * (x_tip - 1.0) + cy * y_tip - load)

@@ -1,0 +1,1 @@
+"""Numerical tools shared by the solvers (layer 0): continuation, complementarity."""
