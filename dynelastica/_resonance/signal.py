@@ -127,58 +127,48 @@ def ring_down(
     damped sinusoids with the default method, far better with denser sampling; the first and last cycles
     (a crossing within ``points``/2 samples of a record end: one-sided stencil) are the least accurate.
     """
-    if method not in METHODS:
-        raise DynelasticaError(f"method must be one of {', '.join(map(repr, METHODS))}; got {method!r}")
-    if not (isinstance(points, int | np.integer) and 4 <= points <= 16 and points % 2 == 0):
-        raise DynelasticaError(f"points must be an even integer from 4 to 16; got {points!r}")
-    _check_finite_scalar("offset", offset, minimum=None)
-    if threshold is not None:
-        _check_finite_scalar("threshold", threshold, minimum=0.0)
-    _check_finite_scalar("hilbert_trim", hilbert_trim, minimum=0.0)
-    t, y = _validated_series(time, signal, points)
-    y = y - float(offset)
-    threshold = noise_level(y) * 5.0 if threshold is None else float(threshold)
-
-    up = _crossing_brackets(y, threshold)
-    down = _crossing_brackets(-y, threshold)
+    t, y, threshold = _ring_down_inputs(time, signal, method, offset, threshold, points, hilbert_trim)
+    up, down = _crossing_brackets(y, threshold), _crossing_brackets(-y, threshold)
     if up.size < 3:
         raise DynelasticaError(
             f"signal must contain at least two full periods (three upward crossings of offset = {float(offset)!r}"
             f" nm, with hysteresis threshold = {threshold:.3g} nm); found {up.size} upward crossing(s)"
         )
     t_up = _polynomial_roots(t, y, up, points)
+    amplitude, decrement = _cycle_peaks(t, y, up, down, points)
+    centre, period = 0.5 * (t_up[1:] + t_up[:-1]), np.diff(t_up)
+    omega, zeta = _frequency_and_damping(method, t, y, t_up, centre, period, decrement, hilbert_trim)
+    return RingDown(
+        time=centre, amplitude=amplitude, angular_frequency=omega, damping_ratio=zeta, method=method
+    )
 
+
+def _cycle_peaks(t, y, up, down, points):
+    """Per cycle between successive upward crossings: (amplitude, logarithmic decrement δ)."""
     # Half cycles: a positive peak after each upward crossing that is followed by a downward one, a
     # negative peak before each upward crossing that is preceded by a downward one. With hysteresis
     # (or exact sign changes) up and down crossings alternate.
     after = np.searchsorted(down, up, side="right")  # first downward bracket after each upward one
-    positive = np.full(up.size, np.nan)
-    has_next = after < down.size
+    has_next, has_prev = after < down.size, after > 0
+    positive, negative = np.full(up.size, np.nan), np.full(up.size, np.nan)
     positive[has_next] = _peaks(t, y, up[has_next] + 1, down[after[has_next]], points)
-    negative_before = np.full(up.size, np.nan)
-    has_prev = after > 0
-    negative_before[has_prev] = -_peaks(t, -y, down[after[has_prev] - 1] + 1, up[has_prev], points)
-
-    centre = 0.5 * (t_up[1:] + t_up[:-1])
-    period = np.diff(t_up)
-    amplitude = np.fmax(positive[:-1], -negative_before[1:])
+    negative[has_prev] = -_peaks(t, -y, down[after[has_prev] - 1] + 1, up[has_prev], points)
+    amplitude = np.fmax(positive[:-1], -negative[1:])
     with np.errstate(invalid="ignore", divide="ignore"):
-        decrement = 0.5 * (
-            np.log(positive[:-1] / positive[1:]) + np.log(negative_before[:-1] / negative_before[1:])
-        )
+        decrement = 0.5 * (np.log(positive[:-1] / positive[1:]) + np.log(negative[:-1] / negative[1:]))
+    return amplitude, decrement
+
+
+def _frequency_and_damping(method, t, y, t_up, centre, period, decrement, hilbert_trim):
+    """Per cycle (ω_d, ζ) by ``method`` (module docstring)."""
     if method == "crossings":
-        omega = 2 * np.pi / period
-        zeta = decrement / np.sqrt(4 * np.pi**2 + decrement**2)
-    elif method == "fit":
+        return 2 * np.pi / period, decrement / np.sqrt(4 * np.pi**2 + decrement**2)
+    if method == "fit":
         sigma0 = np.nan_to_num(decrement / period, nan=0.0)
         omega, sigma = _fit_damped_sinusoids(t, y, centre, period, sigma0)
-        zeta = sigma / np.hypot(sigma, omega)
     else:
         omega, sigma = _hilbert(t, y, t_up, float(hilbert_trim))
-        zeta = sigma / np.hypot(sigma, omega)
-    return RingDown(
-        time=centre, amplitude=amplitude, angular_frequency=omega, damping_ratio=zeta, method=method
-    )
+    return omega, sigma / np.hypot(sigma, omega)
 
 
 def noise_level(signal) -> float:
@@ -205,7 +195,16 @@ def _check_finite_scalar(name, value, *, minimum):
         raise DynelasticaError(f"{name} must be {allowed}; got {value!r}")
 
 
-def _validated_series(time, signal, points):
+def _ring_down_inputs(time, signal, method, offset, threshold, points, hilbert_trim):
+    """ring_down's arguments, checked: (time, signal − offset, hysteresis threshold)."""
+    if method not in METHODS:
+        raise DynelasticaError(f"method must be one of {', '.join(map(repr, METHODS))}; got {method!r}")
+    if not (isinstance(points, int | np.integer) and 4 <= points <= 16 and points % 2 == 0):
+        raise DynelasticaError(f"points must be an even integer from 4 to 16; got {points!r}")
+    _check_finite_scalar("offset", offset, minimum=None)
+    if threshold is not None:
+        _check_finite_scalar("threshold", threshold, minimum=0.0)
+    _check_finite_scalar("hilbert_trim", hilbert_trim, minimum=0.0)
     t, y = np.asarray(time, dtype=float), np.asarray(signal, dtype=float)
     for name, a in (("time", t), ("signal", y)):
         if a.ndim != 1:
@@ -229,7 +228,8 @@ def _validated_series(time, signal, points):
         raise DynelasticaError(
             f"time must be strictly increasing; time[{i + 1}] = {t[i + 1]!r} follows time[{i}] = {t[i]!r}"
         )
-    return t, y
+    y = y - float(offset)
+    return t, y, noise_level(y) * 5.0 if threshold is None else float(threshold)
 
 
 # ----------------------------------------------------------------------------------------------------

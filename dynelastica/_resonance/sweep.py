@@ -26,6 +26,7 @@ bucket, a new mesh, law or solver recompiles).
 from __future__ import annotations
 
 import time
+from typing import NamedTuple
 
 import diffrax
 import equinox as eqx
@@ -82,6 +83,50 @@ def _rate_and_duration(span: float, sweep_rate, duration) -> tuple[float, float]
         return float(sweep_rate), span / float(sweep_rate)
     check_positive("drive duration", duration, unit="ps")
     return span / float(duration), float(duration)
+
+
+def _force(force_amplitude) -> float:
+    if isinstance(force_amplitude, bool) or not np.isfinite(float(force_amplitude)):
+        raise DynelasticaError(
+            f"drive force_amplitude must be a finite number (nN/nm); got {force_amplitude!r}"
+        )
+    return float(force_amplitude)
+
+
+def _check_options(system: MechanicalSystem, start, samples_per_cycle, grid_points) -> None:
+    """The other arguments of :func:`driven_sweep`; ``system`` must come without the drive."""
+    if start not in ("steady", "given"):
+        raise DynelasticaError(f"drive start must be 'steady' or 'given'; got {start!r}")
+    if int(samples_per_cycle) < 8:
+        raise DynelasticaError(f"samples_per_cycle must be >= 8; got {samples_per_cycle!r}")
+    if int(grid_points) < 2:
+        raise DynelasticaError(f"grid_points must be >= 2; got {grid_points!r}")
+    for load in system.loads:
+        if isinstance(load, DistributedForce) and isinstance(load.magnitude, Chirp):
+            raise DynelasticaError(
+                "the system already carries a chirped drive: pass the system without it (driven_sweep adds it)"
+            )
+
+
+def _solver_and_step(
+    system: MechanicalSystem, solver, dt, high: float
+) -> tuple[str, diffrax.AbstractSolver, float]:
+    """(name, solver object, step ps): ``dt``, or the sweep's default step for that solver."""
+    if isinstance(solver, str):
+        if solver not in ("verlet", "implicit"):
+            raise DynelasticaError(
+                f"drive solver must be 'verlet', 'implicit' or a diffrax solver; got {solver!r}"
+            )
+        name, (solver_object, _) = solver, solver_from_name(solver)
+    else:
+        name, solver_object = type(solver).__name__, solver
+    if dt is not None:
+        step = float(dt)
+    elif isinstance(solver_object, VelocityVerlet):  # the sweep's own defaults (module constants)
+        step = stable_step(system, VERLET_FRACTION)
+    else:
+        step = 2 * np.pi / high / IMPLICIT_STEPS_PER_PERIOD
+    return name, solver_object, step
 
 
 @eqx.filter_jit
@@ -142,6 +187,104 @@ def _status(name: str, trajectory, duration: float, finite: int) -> str | None:
     )
 
 
+class _Drive(NamedTuple):
+    """What the up and the down sweep share: F (nN/nm), its direction and generalised force per unit
+    F, the duration of a sweep (ps), the start (``"steady"`` or ``"given"``) and the saves per cycle."""
+
+    force: float
+    direction: object
+    unit: jax.Array
+    length: float
+    start: str
+    samples_per_cycle: int
+
+
+class _Run(NamedTuple):
+    """One sweep up to its first non-finite save: the series, the per-cycle (frequency, amplitude),
+    the steps taken and what stopped it (None: complete)."""
+
+    time: np.ndarray
+    tip: np.ndarray
+    frequency: np.ndarray
+    amplitude: np.ndarray
+    steps: int
+    problem: str | None
+
+
+def _run_sweep(
+    sweep: str,
+    frequencies: tuple[float, float],
+    system: MechanicalSystem,
+    y0: State,
+    drive: _Drive,
+    **integration,
+) -> _Run:
+    """The ``sweep`` ("up" or "down") from ``frequencies[0]`` to ``frequencies[1]`` (rad/ps): the
+    chirp on a copy of ``system.loads``, integrated by :func:`simulate` with ``integration``."""
+    w_start, w_end = frequencies
+    chirp = Chirp(drive.force, w_start, w_end, drive.length)
+    driven = eqx.tree_at(
+        lambda s: s.loads, system, system.loads + (DistributedForce(drive.direction, chirp),)
+    )
+    y_start = y0
+    if drive.start == "steady":
+        q, p = _steady_state(system, y0, drive.unit, jnp.asarray(w_start), jnp.asarray(drive.force))
+        y_start = eqx.tree_at(lambda y: (y.q, y.p), y0, (q, p))
+    ts = _save_times(chirp, drive.samples_per_cycle)
+    trajectory = simulate(driven, y_start, drive.length, save_times=jnp.asarray(ts), **integration)
+    t = np.asarray(trajectory.time)
+    tip = np.asarray(trajectory.outputs["tip_displacement"])[:, 1]
+    finite = int(np.argmin(np.isfinite(tip))) if not np.isfinite(tip).all() else tip.size
+    problem = _status(sweep, trajectory, drive.length, finite)
+    t, tip = t[:finite], tip[:finite]
+    phase = np.asarray(chirp.drive_phase(jnp.asarray(t)))
+    rate_signed = (w_end - w_start) / drive.length
+
+    def frequency(phi):
+        return float(np.sqrt(w_start**2 + 2 * rate_signed * phi))
+
+    return _Run(t, tip, *cycle_amplitudes(phase, tip, frequency), int(trajectory.steps), problem)
+
+
+def _common_grid(up: _Run, down: _Run, grid_points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(grid, up amplitudes, down amplitudes): both sweeps' cycles interpolated onto ``grid_points``
+    frequencies spanning those both reached (empty if they share none)."""
+    (fu, au), (fd, ad) = (up.frequency, up.amplitude), (down.frequency, down.amplitude)
+    empty = np.empty(0), np.empty(0), np.empty(0)
+    if not (fu.size and fd.size):
+        return empty
+    grid = np.linspace(max(fu.min(), fd.min()), min(fu.max(), fd.max()), grid_points)
+    if grid[0] > grid[-1]:  # the two sweeps share no frequencies (failed runs)
+        return empty
+    # (sorted: a peak at a cycle boundary can give two cycles the same, or swapped, frequencies)
+    order_up, order_down = np.argsort(fu, kind="stable"), np.argsort(fd, kind="stable")
+    amplitude_up = np.interp(grid, fu[order_up], au[order_up])
+    amplitude_down = np.interp(grid, fd[order_down], ad[order_down])
+    return grid, amplitude_up, amplitude_down
+
+
+def _measured(up: _Run, down: _Run, grid_points: int) -> dict:
+    """The fields of :class:`Sweep` that the two runs give."""
+    grid, amplitude_up, amplitude_down = _common_grid(up, down, grid_points)
+    problems = [run.problem for run in (up, down) if run.problem]
+    return dict(
+        drive_frequency=grid,
+        amplitude_up=amplitude_up,
+        amplitude_down=amplitude_down,
+        cycle_frequency_up=up.frequency,
+        cycle_amplitude_up=up.amplitude,
+        cycle_frequency_down=down.frequency,
+        cycle_amplitude_down=down.amplitude,
+        time_up=up.time,
+        tip_up=up.tip,
+        time_down=down.time,
+        tip_down=down.tip,
+        steps_up=up.steps,
+        steps_down=down.steps,
+        status="complete" if not problems else "; ".join(problems),
+    )
+
+
 def driven_sweep(
     system: MechanicalSystem,
     y0: State,
@@ -198,116 +341,36 @@ def driven_sweep(
     Returns a :class:`Sweep`; a sweep that fails keeps the cycles before the failure and says so in
     ``status`` (never raises on a failed integration).
     """
+    # (over 60 lines only by this docstring, kept whole: the Args and the measured solver choice)
     low, high = _range(frequency_range)
     rate, length = _rate_and_duration(high - low, sweep_rate, duration)
-    if isinstance(force_amplitude, bool) or not np.isfinite(float(force_amplitude)):
-        raise DynelasticaError(
-            f"drive force_amplitude must be a finite number (nN/nm); got {force_amplitude!r}"
-        )
-    force = float(force_amplitude)
-    if start not in ("steady", "given"):
-        raise DynelasticaError(f"drive start must be 'steady' or 'given'; got {start!r}")
-    if int(samples_per_cycle) < 8:
-        raise DynelasticaError(f"samples_per_cycle must be >= 8; got {samples_per_cycle!r}")
-    if int(grid_points) < 2:
-        raise DynelasticaError(f"grid_points must be >= 2; got {grid_points!r}")
-    for load in system.loads:
-        if isinstance(load, DistributedForce) and isinstance(load.magnitude, Chirp):
-            raise DynelasticaError(
-                "the system already carries a chirped drive: pass the system without it (driven_sweep adds it)"
-            )
-
-    if isinstance(solver, str):
-        if solver not in ("verlet", "implicit"):
-            raise DynelasticaError(
-                f"drive solver must be 'verlet', 'implicit' or a diffrax solver; got {solver!r}"
-            )
-        name, (solver_object, _) = solver, solver_from_name(solver)
-    else:
-        name, solver_object = type(solver).__name__, solver
-    if dt is not None:
-        step = float(dt)
-    elif isinstance(solver_object, VelocityVerlet):  # the sweep's own defaults (module constants)
-        step = stable_step(system, VERLET_FRACTION)
-    else:
-        step = 2 * np.pi / high / IMPLICIT_STEPS_PER_PERIOD
-
-    unit_load = DistributedForce(direction, Constant(1.0))
-    unit = unit_load.generalised_force(system.beam, 0.0, y0.q)
+    force = _force(force_amplitude)
+    _check_options(system, start, samples_per_cycle, grid_points)
+    name, solver_object, step = _solver_and_step(system, solver, dt, high)
+    unit = DistributedForce(direction, Constant(1.0)).generalised_force(system.beam, 0.0, y0.q)
     if start == "steady":
         _check_equilibrium(system, y0, force * unit)
 
-    series, cycles, steps, problems = {}, {}, {}, []
+    drive = _Drive(force, direction, unit, length, start, int(samples_per_cycle))
+    integration = dict(
+        solver=solver_object,
+        dt=step,
+        stepsize_controller=stepsize_controller,
+        max_steps=max_steps,
+        progress=progress,
+    )
     begin = time.perf_counter()
-    for sweep, (w_start, w_end) in (("up", (low, high)), ("down", (high, low))):
-        chirp = Chirp(force, w_start, w_end, length)
-        driven = eqx.tree_at(lambda s: s.loads, system, system.loads + (DistributedForce(direction, chirp),))
-        y_start = y0
-        if start == "steady":
-            q, p = _steady_state(system, y0, unit, jnp.asarray(w_start), jnp.asarray(force))
-            y_start = eqx.tree_at(lambda y: (y.q, y.p), y0, (q, p))
-        ts = _save_times(chirp, int(samples_per_cycle))
-        trajectory = simulate(
-            driven,
-            y_start,
-            length,
-            save_times=jnp.asarray(ts),
-            solver=solver_object,
-            dt=step,
-            stepsize_controller=stepsize_controller,
-            max_steps=max_steps,
-            progress=progress,
-        )
-        t = np.asarray(trajectory.time)
-        tip = np.asarray(trajectory.outputs["tip_displacement"])[:, 1]
-        finite = int(np.argmin(np.isfinite(tip))) if not np.isfinite(tip).all() else tip.size
-        problem = _status(sweep, trajectory, length, finite)
-        if problem:
-            problems.append(problem)
-        t, tip = t[:finite], tip[:finite]
-        phase = np.asarray(chirp.drive_phase(jnp.asarray(t)))
-        rate_signed = (w_end - w_start) / length
-
-        def frequency(phi, w_start=w_start, rate_signed=rate_signed):
-            return float(np.sqrt(w_start**2 + 2 * rate_signed * phi))
-
-        series[sweep] = (t, tip)
-        cycles[sweep] = cycle_amplitudes(phase, tip, frequency)
-        steps[sweep] = int(trajectory.steps)
+    up = _run_sweep("up", (low, high), system, y0, drive, **integration)
+    down = _run_sweep("down", (high, low), system, y0, drive, **integration)
     wall = time.perf_counter() - begin
-
-    (fu, au), (fd, ad) = cycles["up"], cycles["down"]
-    if fu.size and fd.size:
-        grid = np.linspace(max(fu.min(), fd.min()), min(fu.max(), fd.max()), int(grid_points))
-        # (sorted: a peak at a cycle boundary can give two cycles the same, or swapped, frequencies)
-        order_up, order_down = np.argsort(fu, kind="stable"), np.argsort(fd, kind="stable")
-        up = np.interp(grid, fu[order_up], au[order_up])
-        down = np.interp(grid, fd[order_down], ad[order_down])
-        if grid[0] > grid[-1]:  # the two sweeps share no frequencies (failed runs)
-            grid, up, down = np.empty(0), np.empty(0), np.empty(0)
-    else:
-        grid, up, down = np.empty(0), np.empty(0), np.empty(0)
     return Sweep(
-        drive_frequency=grid,
-        amplitude_up=up,
-        amplitude_down=down,
-        cycle_frequency_up=fu,
-        cycle_amplitude_up=au,
-        cycle_frequency_down=fd,
-        cycle_amplitude_down=ad,
-        time_up=series["up"][0],
-        tip_up=series["up"][1],
-        time_down=series["down"][0],
-        tip_down=series["down"][1],
+        **_measured(up, down, int(grid_points)),
         force_amplitude=force,
         frequency_range=(low, high),
         sweep_rate=rate,
         duration=length,
         solver=name,
         dt=step,
-        steps_up=steps["up"],
-        steps_down=steps["down"],
         wall_time=wall,
         start=start,
-        status="complete" if not problems else "; ".join(problems),
     )
