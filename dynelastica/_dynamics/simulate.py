@@ -109,6 +109,22 @@ def _integrate(system, y0, t1, dt, ts, solver, controller, max_steps, progress_m
     return saved, final, final_t[0], sol.stats["num_steps"], sol.result, saved_ts
 
 
+def _checked_arguments(system: MechanicalSystem, y0: State, duration, solver, dt):
+    """:func:`simulate`'s ``solver`` and ``dt`` with their defaults, after checking the arguments."""
+    if not (np.isfinite(duration) and duration > 0):
+        raise DynelasticaError(f"dynamics.duration must be > 0 ps; got {duration!r}")
+    solver = VelocityVerlet() if solver is None else solver
+    if y0.phase is not None and not isinstance(solver, AbstractMechanicalSolver):
+        raise DynelasticaError(
+            f"{type(solver).__name__} cannot evolve a phase state (law {type(system.kinetics.law).__name__}); "
+            "use the Verlet (default) or implicit solver"
+        )
+    dt = stable_step(system) if dt is None else float(dt)
+    if not (np.isfinite(dt) and dt > 0):
+        raise DynelasticaError(f"dynamics.dt must be > 0 ps; got {dt!r}")
+    return solver, dt
+
+
 def simulate(
     system: MechanicalSystem,
     y0: State,
@@ -142,18 +158,8 @@ def simulate(
     A run that diverges (non-finite or runaway coordinates) or exhausts ``max_steps`` stops there;
     the returned trajectory holds the saves before that point and ``result``/``final_time`` say where.
     """
-    if not (np.isfinite(duration) and duration > 0):
-        raise DynelasticaError(f"dynamics.duration must be > 0 ps; got {duration!r}")
-    solver = VelocityVerlet() if solver is None else solver
-    if y0.phase is not None and not isinstance(solver, AbstractMechanicalSolver):
-        raise DynelasticaError(
-            f"{type(solver).__name__} cannot evolve a phase state (law {type(system.kinetics.law).__name__}); "
-            "use the Verlet (default) or implicit solver"
-        )
+    solver, dt = _checked_arguments(system, y0, duration, solver, dt)
     controller = diffrax.ConstantStepSize() if stepsize_controller is None else stepsize_controller
-    dt = stable_step(system) if dt is None else float(dt)
-    if not (np.isfinite(dt) and dt > 0):
-        raise DynelasticaError(f"dynamics.dt must be > 0 ps; got {dt!r}")
     ts = jnp.linspace(0.0, duration, saves) if save_times is None else jnp.asarray(save_times, dtype=float)
     meter = diffrax.TqdmProgressMeter(refresh_steps=20_000) if progress else diffrax.NoProgressMeter()
     ys, final, final_time, steps, result, saved_ts = _integrate(
