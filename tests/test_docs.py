@@ -4,7 +4,7 @@
 The blocks of one file run in order in one namespace (like a notebook), in a temporary working
 directory, so each file is one test.
 
-Runtime, measured on the 2-core machine, compilation included: docs/api.md 75–83 s (each block states
+Runtime, measured on the 2-core machine, compilation included: docs/api.md 54 s (each block states
 its own time), docs/results.md 10 s, README.md 9 s, docs/kinetics.md 1 s; files without python
 blocks are skipped. With ``-n auto`` they run beside the rest of the suite. The TOML scenes are only
 parsed (1 s in all).
@@ -52,7 +52,7 @@ def is_scene(text: str) -> bool:
     return False
 
 
-# the slow test of this file: docs/api.md alone runs 75–83 s (see the module docstring)
+# the slow test of this file: docs/api.md alone runs 54 s (see the module docstring)
 @pytest.mark.parametrize("file", FILES, ids=lambda f: f.name)
 def test_python_blocks_run(file, tmp_path, monkeypatch):
     code = blocks(file, "python")
