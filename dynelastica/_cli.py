@@ -13,7 +13,7 @@ import pathlib
 import sys
 import time
 
-from ._status import USAGE_EXIT_CODE
+from ._status import EXIT_CODES, USAGE_EXIT_CODE, Status
 from ._version import __version__
 
 DEFAULT_SCENE = "default.toml"
@@ -33,6 +33,7 @@ def _default_scene_text() -> str:
 
 def _run(args) -> int:
     from . import load_scene, parse_scene, save, solve_scene
+    from ._io import check_output_path
     from ._report import summary
 
     if args.scene is None:
@@ -41,7 +42,7 @@ def _run(args) -> int:
     else:
         scene = load_scene(args.scene)
         stem = pathlib.Path(args.scene).stem
-    out = pathlib.Path(args.output) if args.output else pathlib.Path("out") / f"{stem}.h5"
+    out = check_output_path(args.output if args.output else pathlib.Path("out") / f"{stem}.h5")
     start = time.perf_counter()
     result = solve_scene(scene)
     elapsed = time.perf_counter() - start
@@ -96,6 +97,9 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as error:
         print(f"error: {error}", file=sys.stderr)
         return USAGE_EXIT_CODE
+    except KeyboardInterrupt:  # outside a dynamic run (which stops itself and writes its file)
+        print("error: interrupted; nothing was written", file=sys.stderr)
+        return EXIT_CODES[Status.INTERRUPTED]
 
 
 if __name__ == "__main__":

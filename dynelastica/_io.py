@@ -11,13 +11,15 @@ from __future__ import annotations
 
 import os
 import pathlib
+import tempfile
 
 import h5py
 import numpy as np
 
 from ._beam.mesh import GAUSS_WEIGHTS
 from ._beam.phase import phase_boundaries
-from ._dynamics.simulate import energy_balance
+from ._dynamics.simulate import energy_balance, relative_imbalance
+from ._errors import DynelasticaError
 from ._hdf5 import dataset as _dataset
 from ._hdf5 import index, provenance, scale
 from ._results.dynamic import DynamicResult
@@ -79,8 +81,8 @@ def _write_time_series(f: h5py.File, result) -> h5py.Dataset:
         "kinetic + elastic + dissipated - external_work - its initial value",
         (time,),
     )
-    peak = float(np.max(np.abs(np.asarray(out["kinetic"]) + np.asarray(out["elastic"])))) or 1.0
-    energy.attrs["relative_imbalance"] = float(np.max(np.abs(balance))) / peak
+    energy.attrs["relative_imbalance"] = relative_imbalance(out)
+    energy.attrs["tolerance"] = result.scene.dynamic.energy_tolerance
     if "phase" in out:  # a law with a phase state
         _dataset(
             energy,
@@ -275,14 +277,40 @@ def _write_static(f: h5py.File, result: StaticResult) -> None:
         _dataset(g, "rippled", rippled, "1", "1 where the node is in the rippled phase", (picks, node))
 
 
+def check_output_path(filename: str | os.PathLike) -> pathlib.Path:
+    """The results file ``filename`` as a path, after checking that it can be written: its folder
+    exists or can be created, a file can be made in it, and the name is not a folder. Raises a
+    :class:`DynelasticaError` naming the problem (the command line checks this before solving)."""
+    filename = pathlib.Path(filename)
+    if filename.is_dir():
+        raise DynelasticaError(f"output path {filename} is a folder; name a file, e.g. {filename / 'out.h5'}")
+    try:
+        filename.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=filename.parent, prefix=".dynelastica-", suffix=".probe"):
+            pass
+    except OSError as error:
+        reason = error.strerror or str(error)
+        raise DynelasticaError(f"output path {filename} cannot be written: {reason}") from None
+    return filename
+
+
 def save(result: StaticResult | StudyResult, filename: str | os.PathLike) -> pathlib.Path:
     """Write ``result`` to ``filename`` (HDF5, docs/results.md); parent folders are created.
 
-    The file is written to a temporary name and moved into place, so a reader never sees half a file.
+    The file is written to a temporary name beside it and moved into place, so a reader never sees
+    half a file, and nothing is left behind if writing fails (or is interrupted).
     """
-    filename = pathlib.Path(filename)
-    filename.parent.mkdir(parents=True, exist_ok=True)
+    filename = check_output_path(filename)
     tmp = filename.with_name(filename.name + ".partial")
+    try:
+        _write(result, tmp)
+        os.replace(tmp, filename)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return filename
+
+
+def _write(result, tmp: pathlib.Path) -> None:
     scene = result.scene
     with h5py.File(tmp, "w") as f:
         f.attrs["scene"] = scene.text
@@ -304,5 +332,3 @@ def save(result: StaticResult | StudyResult, filename: str | os.PathLike) -> pat
             _write_size_effect(f, result)
         else:
             _write_static(f, result)
-    os.replace(tmp, filename)
-    return filename

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._dynamics.simulate import energy_balance
+from ._dynamics.simulate import relative_imbalance
 from ._resonance.sweep_record import peak
 from ._results.dynamic import DynamicResult
 from ._results.resonance import ResonanceResult
@@ -66,10 +66,12 @@ def _dynamic(result: DynamicResult) -> list[str]:
         f"{int(traj.steps)} steps of {result.dt:.4g} ps ({result.solver}) to t = "
         f"{float(traj.final_time):.6g} ps in {result.wall_time:.2f} s"
     ]
-    energy = np.asarray(out["kinetic"]) + np.asarray(out["elastic"])
-    if energy.size:
-        imbalance = np.max(np.abs(energy_balance(out))) / max(np.max(np.abs(energy)), 1e-300)
-        lines.append(f"energy audit: max |KE + U + D - W - E0| / max(KE + U) = {imbalance:.3e}")
+    if len(traj.time):
+        tolerance = result.scene.dynamic.energy_tolerance
+        lines.append(
+            f"energy audit: max |KE + U + D - W - E0| / max(KE + U) = {relative_imbalance(out):.3e} "
+            f"(tolerance {tolerance:g})"
+        )
     if result.modal_angular_frequency is not None:
         freqs = ", ".join(f"{w:.6g}" for w in result.modal_angular_frequency)
         mhz = ", ".join(f"{w * MHZ:.4g}" for w in result.modal_angular_frequency)
@@ -77,11 +79,18 @@ def _dynamic(result: DynamicResult) -> list[str]:
     if result.path is not None and result.static is not None and len(result.path["force"]):
         p, st = result.path, result.static
         n = len(p["force"])
-        peak_deflection = max(float(np.nanmax(np.abs(np.asarray(st.deflection[:n])))), 1e-300)
-        dev = np.max(np.abs(p["deflection"] - np.asarray(st.deflection[:n]))) / peak_deflection
-        lines.append(
-            f"path: largest deviation of the deflection from the static solution: {dev:.3e} of its peak"
-        )
+        reference = np.asarray(st.deflection[:n])
+        found = np.isfinite(reference)
+        if found.any():
+            peak_deflection = max(float(np.max(np.abs(reference[found]))), 1e-300)
+            dev = np.max(np.abs(p["deflection"][found] - reference[found])) / peak_deflection
+            where = "" if found.all() else f" (on the {int(found.sum())} of {n} path points it solves)"
+            lines.append(
+                f"path: largest deviation of the deflection from the static solution: {dev:.3e} of its "
+                f"peak{where}"
+            )
+        else:
+            lines.append("path: the static solution has no equilibrium at any path point: no deviation")
     return lines
 
 

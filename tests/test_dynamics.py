@@ -17,6 +17,7 @@ from dynelastica._dynamics.simulate import (
     stable_step,
 )
 from dynelastica._dynamics.system import MechanicalSystem
+from dynelastica._errors import DynelasticaError
 from dynelastica._loads.loads import DistributedForce, NodalForce
 from dynelastica._loads.time_functions import Harmonic, PiecewiseLinear
 from dynelastica._resonance.signal import zero_crossing_frequency
@@ -108,30 +109,33 @@ def test_energy_audit_closes_with_damping_and_external_work():
     assert np.max(np.abs(energy_balance(out))) / peak < 1e-6
 
 
-def test_divergent_run_reports_where_and_keeps_the_valid_part():
+def test_unstable_step_is_refused_and_a_forced_one_stops_as_diverged():
     b = beam(elements=4)
     system = MechanicalSystem(b)
-    dt = 2.2 * stable_step(system, 1.0) / 2.0  # 10% above the Verlet limit 2/ω_max
+    limit = stable_step(system, 1.0)  # 2/ω_max
+    dt = 1.1 * limit
     y0 = initial_state(system, mode_state(b, 1, 1.0))
-    traj = simulate(system, y0, 200000.0, dt=dt, saves=2001, progress=False)
-    from dynelastica._scene.run_dynamic import trajectory_status, valid_prefix
-
-    status, message = trajectory_status(traj, 200000.0, dt)
-    assert status == "diverged" and message.startswith("the integration diverged")
-    assert "t = " in message and "step" in message
-    valid = valid_prefix(traj)
-    assert 0 < len(valid.time) < 2001
-    assert np.all(np.isfinite(np.asarray(valid.outputs["elastic"])))
+    with pytest.raises(DynelasticaError, match=r"dynamics.dt = .* exceeds the stability limit .* 2/ω_max"):
+        simulate(system, y0, 200000.0, dt=dt, saves=2001, progress=False)
+    traj = simulate(system, y0, 200000.0, dt=dt, saves=2001, progress=False, allow_unstable_step=True)
+    assert traj.status == "diverged" and traj.message.startswith("the run diverged at t = ")
+    assert "(step " in traj.message and "kinetic energy" in traj.message and "stability limit" in traj.message
+    assert traj.result == diffrax.RESULTS.event_occurred and float(traj.final_time) < 200000.0
+    assert 0 < len(traj.time) < 2001 and float(traj.time[-1]) <= float(traj.final_time)
+    out = traj.outputs
+    assert all(np.all(np.isfinite(np.asarray(v))) for v in out.values())
+    # stopped where it left the energy bound, not at overflow: the kept energies stay within
+    # 10× (the test's factor) times the Gershgorin slack of the initial energy
+    energy = np.asarray(out["kinetic"]) + np.asarray(out["elastic"])
+    assert np.max(energy) < 1e3 * energy[0]
 
 
 def test_max_steps_exhausted_names_the_time():
     b = beam(elements=4)
     system = MechanicalSystem(b)
     traj = simulate(system, initial_state(system), 1000.0, dt=0.1, max_steps=100, saves=11, progress=False)
-    from dynelastica._scene.run_dynamic import trajectory_status
-
-    status, message = trajectory_status(traj, 1000.0, 0.1)
-    assert status == "failed" and "max_steps (100)" in message and "t = 10 ps" in message
+    assert traj.status == "failed" and "max_steps (100)" in traj.message and "t = 10 ps" in traj.message
+    assert int(traj.steps) == 100 and float(traj.final_time) == pytest.approx(10.0)
 
 
 def test_large_tip_rotation_settles_on_the_elastica():

@@ -3,12 +3,45 @@
 from __future__ import annotations
 
 import jax.numpy as jnp
+import numpy as np
 import optimistix as optx
 
 from .._custom_types import Scalar, ScalarLike
-from .._errors import check_open_interval, check_positive
+from .._errors import DynelasticaError, _concrete, check_open_interval, check_positive
 from .._tube import Tube
 from .base import AbstractBendingLaw
+
+
+def _check_representable(bending_stiffness, rippling_prefactor, exponent) -> None:
+    """Raise unless the characteristic values of the law are finite, distinct doubles.
+
+    Near the ends of 1 < a < 2 the law's powers 1/(a−1) (the rippled branch κ_H ∝ M^{1/(a−1)}) and
+    1/(2−a) (κ_d = (2C/B)^{1/(2−a)}) grow without bound, and κ_H or κ_d overflow or underflow in
+    float64: for the 20-walled tube's B and C̄, a = 1.0001 gives f_M = inf and a = 1.999 gives
+    κ_d = 0 (no smooth phase). Such a law cannot be solved; it is refused here, naming ``tube.a``.
+    Skipped for tracers (checked at the boundary)."""
+    values = [_concrete(v) for v in (bending_stiffness, rippling_prefactor, exponent)]
+    if any(v is None for v in values):
+        return
+    b, c, a = (np.float64(v) for v in values)
+    with np.errstate(all="ignore"):
+        kd = (2 * c / b) ** (1 / (2 - a))
+        m_max, m_min = b * kd, a * c * kd ** (a - 1)
+
+        def force(m):
+            return -0.5 * m**2 / b + m * (m / (a * c)) ** (1 / (a - 1)) * (a - 1) / a
+
+        f_max, f_min = force(m_max), force(m_min)
+    ok = np.isfinite([kd, m_max, m_min, f_max, f_min]).all() and kd > 0 and f_min < 0 < f_max
+    if ok and m_max > m_min * (1 + 1e-9):
+        return
+    end = "1" if a < 1.5 else "2"
+    raise DynelasticaError(
+        f"tube.a = {float(a)!r} is too close to {end} for B = {b:.6g} aJ·nm and C = {c:.6g}: the rippling law "
+        f"is not representable in double precision (κ_d = {kd:.3g} 1/nm, M_m = {m_min:.3g} aJ, "
+        f"M_M = {m_max:.3g} aJ, f_m = {f_min:.3g}, f_M = {f_max:.3g} aJ/nm; the powers 1/(a−1) and "
+        f"1/(2−a) overflow); choose a farther from {end}"
+    )
 
 
 class PhaseTransformingBending(AbstractBendingLaw):
@@ -34,6 +67,7 @@ class PhaseTransformingBending(AbstractBendingLaw):
         self.bending_stiffness = jnp.asarray(bending_stiffness, dtype=float)
         self.rippling_prefactor = jnp.asarray(rippling_prefactor, dtype=float)
         self.exponent = jnp.asarray(exponent, dtype=float)
+        _check_representable(bending_stiffness, rippling_prefactor, exponent)
 
     @classmethod
     def from_tube(cls, tube: Tube) -> PhaseTransformingBending:

@@ -11,10 +11,22 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from .._beam.modal import modal_analysis
-from .._errors import DynelasticaError
+from .._errors import DynelasticaError, check_positive
+from .chunks import ChunkedRun, interruptible, progress_bar
+from .guards import ENERGY_TOLERANCE, check_stable_step, relative_imbalance, stability_limit
 from .system import AbstractMechanicalSolver, MechanicalSystem, MechanicalTerm, State
+from .trajectory import Trajectory, save_at
 from .verlet import VelocityVerlet
+
+__all__ = [
+    "MAX_STEPS",
+    "Trajectory",
+    "energy_balance",
+    "initial_state",
+    "relative_imbalance",
+    "simulate",
+    "stable_step",
+]
 
 #: Default bound on the number of steps. A constant (not derived from the duration) so that changing
 #: the duration never recompiles; diffrax's loop does not allocate per step with SaveAt(ts=…).
@@ -25,30 +37,7 @@ STABILITY_FRACTION = 0.5
 
 def stable_step(system: MechanicalSystem, fraction: float = STABILITY_FRACTION) -> float:
     """fraction · 2/ω_max, ps, with ω_max the highest frequency of the beam linearised at rest."""
-    omega_max = float(jnp.nanmax(modal_analysis(system.beam).angular_frequency))
-    return fraction * 2.0 / omega_max
-
-
-class Trajectory(eqx.Module):
-    """What a dynamic run saved, at ``time`` (ps).
-
-    Attributes:
-        time: save times, ps.
-        outputs: name → array (first axis = save times): always ``tip_displacement`` (nm, (n, 2),
-            relative to the reference), ``kinetic``, ``elastic``, ``external_work``, ``dissipated``
-            (aJ), ``rippled_length`` (nm); plus whatever the caller's ``outputs`` function returned.
-        final: the state at the end (or where the run stopped).
-        final_time: time reached, ps.
-        steps: steps taken.
-        result: diffrax's result code (``diffrax.RESULTS.successful`` when complete).
-    """
-
-    time: Float[Array, " n"]
-    outputs: dict[str, Array]
-    final: State
-    final_time: Array
-    steps: Array
-    result: diffrax.RESULTS
+    return fraction * stability_limit(system)
 
 
 def initial_state(system: MechanicalSystem, q0=None, v0=None, phase=None) -> State:
@@ -65,31 +54,9 @@ def initial_state(system: MechanicalSystem, q0=None, v0=None, phase=None) -> Sta
     return State(q=q, p=p, work=zero, dissipated=zero, phase=phase, phase_dissipated=zero)
 
 
-def _standard_outputs(system: MechanicalSystem, t, y: State) -> dict[str, Array]:
-    beam = system.beam
-    out = dict(
-        tip_displacement=beam.tip(y.q) - beam.tip(beam.rest()),
-        kinetic=system.kinetic_energy(y.p),
-        elastic=system.elastic_energy(y.q, y.phase),
-        external_work=y.work,
-        dissipated=y.dissipated,
-        rippled_length=beam.rippled_length(y.q, y.phase),
-    )
-    if y.phase is not None:  # boundary dissipation is part of the total, and also kept apart
-        out.update(
-            dissipated=y.dissipated + y.phase_dissipated, phase_dissipated=y.phase_dissipated, phase=y.phase
-        )
-    return out
-
-
 @eqx.filter_jit
 def _integrate(system, y0, t1, dt, ts, solver, controller, max_steps, progress_meter, extra):
-    def save(t, y, args):
-        out = _standard_outputs(system, t, y)
-        if extra is not None:
-            out.update(extra(system, t, y))
-        return out
-
+    """One diffrax solve over [0, t1] (the vmapped ring-down runs)."""
     sol = diffrax.diffeqsolve(
         MechanicalTerm(system),
         solver,
@@ -97,7 +64,7 @@ def _integrate(system, y0, t1, dt, ts, solver, controller, max_steps, progress_m
         t1=t1,
         dt0=dt,
         y0=y0,
-        saveat=diffrax.SaveAt(subs=[diffrax.SubSaveAt(ts=ts, fn=save), diffrax.SubSaveAt(t1=True)]),
+        saveat=save_at(system, ts, extra),
         stepsize_controller=controller,
         max_steps=max_steps,
         throw=False,
@@ -138,6 +105,8 @@ def simulate(
     max_steps: int = MAX_STEPS,
     progress: bool = True,
     outputs: Callable[[MechanicalSystem, Array, State], dict[str, Array]] | None = None,
+    allow_unstable_step: bool = False,
+    energy_tolerance: float = ENERGY_TOLERANCE,
 ) -> Trajectory:
     """Integrate the beam from ``y0`` over [0, ``duration``] ps with diffrax.
 
@@ -152,34 +121,28 @@ def simulate(
         dt: step (fixed-step solvers) or first step, ps; default :func:`stable_step`.
         stepsize_controller: default ``ConstantStepSize()``.
         max_steps: bound on steps (a constant by default so that durations never recompile).
-        progress: show a progress bar (tqdm).
+        progress: show a progress bar (tqdm) once a run has taken more than two seconds.
         outputs: extra ``fn(system, t, state) -> dict`` evaluated at the save times.
+        allow_unstable_step: run a constant Verlet step beyond the stability limit 2/ω_max
+            (refused by default, with the limit in the message).
+        energy_tolerance: the largest relative energy imbalance (:func:`relative_imbalance`) of a
+            run that ends "complete"; above it the run ends "inaccurate".
 
-    A run that diverges (non-finite or runaway coordinates) or exhausts ``max_steps`` stops there;
-    the returned trajectory holds the saves before that point and ``result``/``final_time`` say where.
+    The run never raises once it has started: its ``status`` and ``message`` say how it ended
+    (docs/dynamics.md §5). It stops early where it diverges (a non-finite state, or a kinetic energy
+    beyond ``DIVERGENCE_FACTOR`` times the energy put in), where it exhausts ``max_steps``, or at a
+    Ctrl-C (the run goes in chunks of about half a second, and the interrupt is honoured between
+    chunks); the returned trajectory holds the saves before that point.
     """
     solver, dt = _checked_arguments(system, y0, duration, solver, dt)
+    check_positive("dynamics.energy_tolerance", energy_tolerance)
     controller = diffrax.ConstantStepSize() if stepsize_controller is None else stepsize_controller
+    check_stable_step(system, solver, controller, dt, allow_unstable_step)
     ts = jnp.linspace(0.0, duration, saves) if save_times is None else jnp.asarray(save_times, dtype=float)
-    meter = diffrax.TqdmProgressMeter(refresh_steps=20_000) if progress else diffrax.NoProgressMeter()
-    ys, final, final_time, steps, result, saved_ts = _integrate(
-        system,
-        y0,
-        jnp.asarray(duration, dtype=float),
-        jnp.asarray(dt),
-        ts,
-        solver,
-        controller,
-        max_steps,
-        meter,
-        outputs,
-    )
-    finite = np.isfinite(np.asarray(saved_ts))
-    n = int(finite.sum())
-    ys = jax.tree_util.tree_map(lambda a: a[:n], ys)
-    return Trajectory(
-        time=saved_ts[:n], outputs=ys, final=final, final_time=final_time, steps=steps, result=result
-    )
+    run = ChunkedRun(system, y0, float(duration), dt, ts, solver, controller, max_steps, outputs)
+    with interruptible() as interrupted, progress_bar(progress, duration) as bar:
+        run.go(interrupted, bar)
+    return run.trajectory(energy_tolerance, interrupted.is_set())
 
 
 def energy_balance(outputs) -> np.ndarray:

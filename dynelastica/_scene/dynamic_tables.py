@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+from .._dynamics.guards import ENERGY_TOLERANCE
 from .._dynamics.solvers import SOLVERS
 from .._errors import SceneError
 from .fields import _direction, _integer, _non_negative, _number, _numbers, _table, _unknown
@@ -20,6 +21,8 @@ _DYNAMICS_KEYS = {
     "max_steps",
     "contact_stiffness",
     "progress",
+    "allow_unstable_step",
+    "energy_tolerance",
 }
 _INITIAL_KEYS = {"shape", "mode", "tip_amplitude"}
 _MODAL_KEYS = {"modes"}
@@ -52,8 +55,9 @@ def _parse_dynamic(data: dict) -> DynamicSpec:
         raise SceneError(f"initial.shape = {shape!r} is unknown; choose one of rest, mode, static")
     if shape == "mode" and "tip_amplitude" not in init:
         raise SceneError('initial.tip_amplitude (nm) is required with initial.shape = "mode"')
-    if "progress" in dyn and not isinstance(dyn["progress"], bool):
-        raise SceneError(f"dynamics.progress must be true or false; got {dyn['progress']!r}")
+    for flag in ("progress", "allow_unstable_step"):
+        if flag in dyn and not isinstance(dyn[flag], bool):
+            raise SceneError(f"dynamics.{flag} must be true or false; got {dyn[flag]!r}")
     distributed = None
     if "distributed_load" in data:
         distributed = _parse_distributed(_table(data, "distributed_load"))
@@ -69,6 +73,8 @@ def _parse_dynamic(data: dict) -> DynamicSpec:
         max_steps=_integer(dyn, "max_steps", "dynamics", None, 1),
         contact_stiffness=_number(dyn, "contact_stiffness", "dynamics"),
         progress=dyn.get("progress", True),
+        allow_unstable_step=dyn.get("allow_unstable_step", False),
+        energy_tolerance=_number(dyn, "energy_tolerance", "dynamics", ENERGY_TOLERANCE),
         initial_shape=shape,
         initial_mode=_integer(init, "mode", "initial", 1, 1),
         tip_amplitude=_number(init, "tip_amplitude", "initial", 0.0, positive=False),

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import time
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -21,7 +20,7 @@ from .._loads.loads import DistributedForce
 from .._loads.time_functions import Harmonic, PiecewiseLinear
 from .._material import material
 from .._results.dynamic import DynamicResult
-from .._status import Status
+from .._status import Status, worst
 from .registry import dynamic_problem
 from .run_static import solve_static
 from .schema import Scene
@@ -98,10 +97,12 @@ def run_dynamic(scene: Scene) -> DynamicResult:
         max_steps=spec.max_steps or MAX_STEPS,
         progress=spec.progress,
         outputs=outputs,
+        allow_unstable_step=spec.allow_unstable_step,
+        energy_tolerance=spec.energy_tolerance,
     )
     jax.block_until_ready(trajectory)
     wall = time.perf_counter() - start
-    status, message = trajectory_status(trajectory, spec.duration, dt)
+    status, message = trajectory.status, trajectory.message
     trajectory = valid_prefix(trajectory)
     modal = None
     if spec.modes:
@@ -109,6 +110,8 @@ def run_dynamic(scene: Scene) -> DynamicResult:
         modal = np.asarray(transverse_modes(system.beam, q_modal, spec.modes)[0])
     path = _path_points(scene, trajectory) if scene.path is not None else None
     static = _static_reference(scene) if scene.path is not None else None
+    if static is not None:
+        status, message = _reference_status(static, status, message)
     return DynamicResult(
         scene,
         trajectory,
@@ -144,6 +147,20 @@ def _static_reference(scene: Scene):
     return solve_static(reference, material(scene.tube, scene.law, scene.law_parameters), scene.path)
 
 
+def _reference_status(static, status: Status, message: str) -> tuple[Status, str]:
+    """The run's status, made "incomplete" (unless already worse) where the static reference has
+    path points without an equilibrium: the deviation from it is then measured on fewer points."""
+    deflection = np.asarray(static.deflection)
+    missing = int(np.sum(~np.isfinite(deflection)))
+    if not missing:
+        return status, message
+    note = (
+        f"the static (rate → 0) reference has no equilibrium at {missing} of {deflection.size} path "
+        "points (NaN in /static/path): the deviation from it is measured on the others only"
+    )
+    return worst(status, Status.INCOMPLETE), "; ".join(m for m in (message, note) if m)
+
+
 def valid_prefix(trajectory: Trajectory) -> Trajectory:
     """The saves before the first non-finite one (a diverged run keeps what it computed)."""
     bad = np.zeros(len(trajectory.time), dtype=bool)
@@ -161,30 +178,6 @@ def valid_prefix(trajectory: Trajectory) -> Trajectory:
         trajectory.final_time,
         trajectory.steps,
         trajectory.result,
+        trajectory.status,
+        trajectory.message,
     )
-
-
-def trajectory_status(trajectory: Trajectory, duration: float, dt: float) -> tuple[Status, str]:
-    """(status, message) of a finished integration: where and why it stopped, with a remedy."""
-    reached = float(trajectory.final_time)
-    steps = int(trajectory.steps)
-    finite = np.all([np.all(np.isfinite(np.asarray(v))) for v in trajectory.outputs.values()])
-    if trajectory.result == diffrax.RESULTS.max_steps_reached:
-        return Status.FAILED, (
-            f"max_steps ({steps}) reached at t = {reached:.6g} ps of {duration:.6g} ps; "
-            "raise dynamics.max_steps or dynamics.dt"
-        )
-    if trajectory.result != diffrax.RESULTS.successful:
-        return (
-            Status.FAILED,
-            f"the solver stopped at t = {reached:.6g} ps (step {steps}): {trajectory.result}",
-        )
-    if not finite or not np.all(np.isfinite(np.asarray(trajectory.final.q))):
-        times = np.asarray(trajectory.time)
-        bad = np.flatnonzero(~np.isfinite(np.asarray(trajectory.outputs["elastic"])))
-        where = times[bad[0]] if bad.size else reached
-        return Status.DIVERGED, (
-            f"the integration diverged (non-finite state) by t = {where:.6g} ps, "
-            f"about step {int(where / dt)}; lower dynamics.dt (now {dt:.4g} ps) or the load"
-        )
-    return Status.COMPLETE, ""

@@ -76,6 +76,8 @@ class DynamicSpec:
     max_steps: int | None = None
     contact_stiffness: float | None = None
     progress: bool = True
+    allow_unstable_step: bool = False
+    energy_tolerance: float = 1e-3
     initial_shape: str = "rest"
     initial_mode: int = 1
     tip_amplitude: float = 0.0

@@ -1,0 +1,71 @@
+"""What a dynamic run returns (:class:`Trajectory`) and what it saves at every save time."""
+
+from __future__ import annotations
+
+import diffrax
+import equinox as eqx
+from jaxtyping import Array, Float
+
+from .._status import Status
+from .guards import relative_imbalance
+from .system import MechanicalSystem, State
+
+
+class Trajectory(eqx.Module):
+    """What a dynamic run saved, at ``time`` (ps).
+
+    Attributes:
+        time: save times, ps.
+        outputs: name → array (first axis = save times): always ``tip_displacement`` (nm, (n, 2),
+            relative to the reference), ``kinetic``, ``elastic``, ``external_work``, ``dissipated``
+            (aJ), ``rippled_length`` (nm); plus whatever the caller's ``outputs`` function returned.
+        final: the state at the end (or where the run stopped).
+        final_time: time reached, ps.
+        steps: steps taken.
+        result: diffrax's result code (``diffrax.RESULTS.successful`` when complete,
+            ``event_occurred`` where the divergence test stopped it).
+        status: how the run ended (:class:`Status`): complete, diverged, failed (max_steps or the
+            solver), interrupted, or inaccurate (its energy audit above the tolerance).
+        message: where and why it stopped, with a remedy ("" when complete).
+    """
+
+    time: Float[Array, " n"]
+    outputs: dict[str, Array]
+    final: State
+    final_time: Array
+    steps: Array
+    result: diffrax.RESULTS
+    status: Status = eqx.field(static=True, default=Status.COMPLETE)
+    message: str = eqx.field(static=True, default="")
+
+    @property
+    def relative_imbalance(self) -> float:
+        """The energy audit, :func:`relative_imbalance` of the outputs."""
+        return relative_imbalance(self.outputs)
+
+
+def standard_outputs(system: MechanicalSystem, t, y: State) -> dict[str, Array]:
+    beam = system.beam
+    out = dict(
+        tip_displacement=beam.tip(y.q) - beam.tip(beam.rest()),
+        kinetic=system.kinetic_energy(y.p),
+        elastic=system.elastic_energy(y.q, y.phase),
+        external_work=y.work,
+        dissipated=y.dissipated,
+        rippled_length=beam.rippled_length(y.q, y.phase),
+    )
+    if y.phase is not None:  # boundary dissipation is part of the total, and also kept apart
+        out.update(
+            dissipated=y.dissipated + y.phase_dissipated, phase_dissipated=y.phase_dissipated, phase=y.phase
+        )
+    return out
+
+
+def save_at(system, ts, extra, **kwargs) -> diffrax.SaveAt:
+    def save(t, y, args):
+        out = standard_outputs(system, t, y)
+        if extra is not None:
+            out.update(extra(system, t, y))
+        return out
+
+    return diffrax.SaveAt(subs=[diffrax.SubSaveAt(ts=ts, fn=save), diffrax.SubSaveAt(t1=True)], **kwargs)
