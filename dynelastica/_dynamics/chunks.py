@@ -35,8 +35,10 @@ from .verlet import VelocityVerlet
 #: ``CHUNK_SECONDS`` of wall time each.
 FIRST_CHUNK_STEPS = 1000
 CHUNK_SECONDS = 0.5
-#: Save times evaluated per chunk (at least; see ChunkedRun).
+#: Save times evaluated per chunk: at least this many, and at least 1/WINDOWS_PER_RUN of a run's saves
+#: (see ChunkedRun).
 SAVE_WINDOW = 64
+WINDOWS_PER_RUN = 16
 
 
 class RunGrid(diffrax.AbstractStepSizeController):
@@ -172,13 +174,16 @@ class ChunkedRun:
         # The saves a chunk evaluates: a window of the next `window` save times (diffrax evaluates
         # every entry of SaveAt(ts=…), so the whole list per chunk cost 9 % of a frictional run with
         # 1001 saves, measured). With constant steps a chunk ends before the first save past its
-        # window; the window holds at least the most saves that fall in one step, plus one.
+        # window; the window holds at least the most saves that fall in one step, plus one, and a
+        # 1/WINDOWS_PER_RUN of all saves, so that dense saves do not cut a run into tiny chunks
+        # (64-save windows made a 40 000-step run with 40 001 saves 625 chunks and 1.4× slower).
         self.ts_all = np.asarray(ts, dtype=float)
         self.total = int(np.ceil(duration / np.nextafter(dt, np.inf))) if self.constant else 0
         self.window = len(self.ts_all)
         if self.constant and len(self.ts_all):
             per_step = np.unique(np.ceil(self.ts_all / (duration / self.total)), return_counts=True)[1].max()
-            self.window = int(min(len(self.ts_all), max(SAVE_WINDOW, per_step + 1)))
+            spread = -(-len(self.ts_all) // WINDOWS_PER_RUN)
+            self.window = int(min(len(self.ts_all), max(SAVE_WINDOW, per_step + 1, spread)))
         self.next_save = 0
 
     def go(self, interrupted: threading.Event, bar) -> None:
