@@ -14,7 +14,7 @@ It prints one table (elements, values, errors against the finest mesh, wall time
 order of each error. The sharp-interface representation of issue 13 is to be added as a second set
 of rows of the same table, measured in the same run.
 
-Usage: python analysis/bench_phase_boundaries.py [--elements 4 8 16 32 64] [--periods 4]
+Usage: python analysis/bench_phase_boundaries.py [--elements 4 8 16 32] [--periods 4]
 """
 
 from __future__ import annotations
@@ -56,10 +56,17 @@ def order(elements: np.ndarray, errors: np.ndarray) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--elements", type=int, nargs="+", default=[4, 8, 16, 32, 64])
+    parser.add_argument("--elements", type=int, nargs="+", default=[4, 8, 16, 32])
     parser.add_argument("--periods", type=float, default=4.0)
     args = parser.parse_args()
-    rows = [measure(n, args.periods) for n in args.elements]
+    rows = []
+    for n in args.elements:
+        rows.append(measure(n, args.periods))
+        row = rows[-1]
+        print(
+            f"  measured {n} elements: onset {row['onset']:.5f} nm, B_eff/B {row['stiffness']}, {row['wall']:.2f} s",
+            flush=True,
+        )
     finest = rows[-1]
     print(
         f"cell representation (today), 20-walled, L = 200 nm, energetic, Verlet at the default step, "
