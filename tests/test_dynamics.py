@@ -130,6 +130,13 @@ def test_unstable_step_is_refused_and_a_forced_one_stops_as_diverged():
     assert np.max(energy) < 1e3 * energy[0]
 
 
+@pytest.mark.parametrize("save_times", [[0.0, 2000.0], [50.0, 10.0], [], [-1.0, 0.0]])
+def test_save_times_outside_the_run_are_refused(save_times):
+    system = MechanicalSystem(beam(elements=4))
+    with pytest.raises(DynelasticaError, match=r"save_times must be a non-empty, non-decreasing list"):
+        simulate(system, initial_state(system), 1000.0, save_times=save_times, progress=False)
+
+
 def test_max_steps_exhausted_names_the_time():
     b = beam(elements=4)
     system = MechanicalSystem(b)

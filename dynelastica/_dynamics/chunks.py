@@ -54,11 +54,8 @@ class RunGrid(diffrax.AbstractStepSizeController):
         return self
 
     def init(self, terms, t0, t1, y0, dt0, args, func, error_order):
-        return t0 + dt0, (
-            jnp.asarray(1),
-            jnp.asarray(int(np.ceil(float(t1 - t0) / np.nextafter(float(dt0), np.inf)))),
-            t1,
-        )
+        total = jnp.ceil((t1 - t0) / jnp.nextafter(dt0, jnp.inf)).astype(int)
+        return t0 + dt0, (jnp.asarray(1), total, jnp.asarray(t1))
 
     def adapt_step_size(self, t0, t1, y0, y1_candidate, args, y_error, error_order, controller_state):
         step, total, duration = controller_state

@@ -138,7 +138,21 @@ def simulate(
     check_positive("dynamics.energy_tolerance", energy_tolerance)
     controller = diffrax.ConstantStepSize() if stepsize_controller is None else stepsize_controller
     check_stable_step(system, solver, controller, dt, allow_unstable_step)
-    ts = jnp.linspace(0.0, duration, saves) if save_times is None else jnp.asarray(save_times, dtype=float)
+    if save_times is None and not (isinstance(saves, int) and saves >= 1):
+        raise DynelasticaError(f"dynamics.saves must be an integer >= 1; got {saves!r}")
+    ts = np.linspace(0.0, duration, saves) if save_times is None else np.asarray(save_times, dtype=float)
+    if not (
+        ts.ndim == 1
+        and ts.size > 0
+        and np.all(np.isfinite(ts))
+        and np.all(np.diff(ts) >= 0)
+        and ts[0] >= 0
+        and ts[-1] <= duration
+    ):
+        raise DynelasticaError(
+            f"save_times must be a non-empty, non-decreasing list of times in [0, {duration:g}] ps "
+            f"(the duration); got {ts!r:.120}"
+        )
     run = ChunkedRun(system, y0, float(duration), dt, ts, solver, controller, max_steps, outputs)
     with interruptible() as interrupted, progress_bar(progress, duration) as bar:
         run.go(interrupted, bar)
