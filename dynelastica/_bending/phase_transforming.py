@@ -19,7 +19,11 @@ def _check_representable(bending_stiffness, rippling_prefactor, exponent) -> Non
     1/(2−a) (κ_d = (2C/B)^{1/(2−a)}) grow without bound, and κ_H or κ_d overflow or underflow in
     float64: for the 20-walled tube's B and C̄, a = 1.0001 gives f_M = inf and a = 1.999 gives
     κ_d = 0 (no smooth phase). Such a law cannot be solved; it is refused here, naming ``tube.a``.
-    Skipped for tracers (checked at the boundary)."""
+    Skipped for tracers (checked at the boundary).
+
+    The formulas of the properties below (eqs. (6)–(11)) are repeated here in numpy on purpose:
+    evaluating the properties themselves with eager JAX made every construction 4.1 ms instead of
+    0.35 ms (measured), and laws are built eagerly in Python loops."""
     values = [_concrete(v) for v in (bending_stiffness, rippling_prefactor, exponent)]
     if any(v is None for v in values):
         return

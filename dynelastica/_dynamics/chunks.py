@@ -1,4 +1,4 @@
-"""A dynamic run in chunks of about half a second of wall time (docs/dynamics.md §5): one compiled
+"""A dynamic run in chunks of about half a second of wall time (docs/dynamics.md §4.1): one compiled
 diffrax solve per chunk, each continuing the last one's state and solver state, so that a chunked run
 takes the same steps as a single solve. Between chunks the run honours a Ctrl-C and updates its
 progress bar; after every step the divergence test of :mod:`.guards` may stop it."""
@@ -22,6 +22,8 @@ from .guards import (
     DIVERGENCE_FACTOR,
     divergence_floor,
     diverging,
+    energy_put_in,
+    kinetic_lower_bound,
     mass_bound,
     relative_imbalance,
     stability_limit,
@@ -158,7 +160,7 @@ class ChunkedRun:
 
     def __init__(self, system, y0, duration, dt, ts, solver, controller, max_steps, extra):
         self.system, self.y, self.duration, self.dt = system, y0, duration, dt
-        self.ts, self.solver, self.controller = ts, solver, controller
+        self.solver, self.controller = solver, controller
         self.max_steps, self.extra = max_steps, extra
         self.constant = isinstance(controller, diffrax.ConstantStepSize)
         self.guard = (jnp.asarray(mass_bound(system)), jnp.asarray(divergence_floor(system)))
@@ -287,9 +289,8 @@ class ChunkedRun:
         if not (np.all(np.isfinite(np.asarray(y.q))) and np.all(np.isfinite(np.asarray(y.p)))):
             return "the state is no longer finite"
         mass, floor = (float(g) for g in self.guard)
-        kinetic = 0.5 * float(y.p @ y.p) / mass
-        dissipated = float(y.dissipated) + (0.0 if y.phase_dissipated is None else float(y.phase_dissipated))
-        put_in = float(self.carry.initial_energy) + abs(float(y.work)) + abs(dissipated)
+        kinetic = float(kinetic_lower_bound(y, mass))
+        put_in = float(energy_put_in(y, self.carry.initial_energy))
         return (
             f"the kinetic energy ({kinetic:.4g} aJ or more) exceeds {DIVERGENCE_FACTOR:g}× the energy "
             f"put in (E0 + |W| + |D| = {put_in:.4g} aJ, floor {floor:.2g} aJ)"
@@ -309,7 +310,7 @@ class ChunkedRun:
             return ""
         return " or use the implicit solver, which conserves energy"
 
-    def trajectory(self, tolerance: float, interrupted: bool) -> Trajectory:
+    def trajectory(self, tolerance: float) -> Trajectory:
         """The saves gathered so far, with the status of the run."""
         if self.saves:
             time = jnp.asarray(np.concatenate(self.times))

@@ -1,4 +1,4 @@
-"""What keeps a dynamic run honest (docs/dynamics.md §5): the stability limit of the explicit
+"""What keeps a dynamic run honest (docs/dynamics.md §4.1): the stability limit of the explicit
 stepper, checked before a run; a divergence test evaluated after every step, which stops the run where
 it blows up; and the energy audit, which decides whether a finished run is accurate.
 
@@ -16,6 +16,7 @@ from __future__ import annotations
 import diffrax
 import jax.numpy as jnp
 import numpy as np
+from jaxtyping import Array
 
 from .._beam.modal import modal_analysis
 from .._errors import DynelasticaError
@@ -67,20 +68,41 @@ def divergence_floor(system: MechanicalSystem) -> float:
     return DIVERGENCE_FLOOR * float(beam.bending.bending_stiffness) / length
 
 
-def diverging(y: State, initial_energy, mass: float, floor: float):
-    """Whether the state ``y`` has blown up (the test of the module docstring), traceable."""
-    kinetic_lower = 0.5 * (y.p @ y.p) / mass
+def kinetic_lower_bound(y: State, mass) -> Array:
+    """½ |p|² / max_i Σ_j |M_ij| ≤ KE, aJ (``mass`` from :func:`mass_bound`)."""
+    return 0.5 * (y.p @ y.p) / mass
+
+
+def energy_put_in(y: State, initial_energy) -> Array:
+    """E₀ + |W| + |D| (D with the boundaries' share), aJ: the bound of KE in an exact run."""
     dissipated = y.dissipated if y.phase_dissipated is None else y.dissipated + y.phase_dissipated
-    allowed = DIVERGENCE_FACTOR * (initial_energy + jnp.abs(y.work) + jnp.abs(dissipated)) + floor
-    return ~jnp.isfinite(kinetic_lower) | ~jnp.all(jnp.isfinite(y.q)) | (kinetic_lower > allowed)
+    return initial_energy + jnp.abs(y.work) + jnp.abs(dissipated)
+
+
+def diverging(y: State, initial_energy, mass, floor):
+    """Whether the state ``y`` has blown up (the test of the module docstring), traceable."""
+    kinetic = kinetic_lower_bound(y, mass)
+    allowed = DIVERGENCE_FACTOR * energy_put_in(y, initial_energy) + floor
+    return ~jnp.isfinite(kinetic) | ~jnp.all(jnp.isfinite(y.q)) | (kinetic > allowed)
+
+
+def energy_balance(outputs) -> np.ndarray:
+    """KE + U + D − W minus its initial value, aJ, per save (zero for an exact integration):
+    the energy audit of a :class:`Trajectory`'s ``outputs``."""
+    total = (
+        np.asarray(outputs["kinetic"])
+        + np.asarray(outputs["elastic"])
+        + np.asarray(outputs["dissipated"])
+        - np.asarray(outputs["external_work"])
+    )
+    return total - total[0] if total.size else total
 
 
 def relative_imbalance(outputs) -> float:
-    """The energy audit of a run's outputs: max |KE + U + D − W − E₀| / max(KE + U) over the saves
-    (0 for an exact integration; 0 when nothing was saved)."""
-    kinetic, elastic = np.asarray(outputs["kinetic"]), np.asarray(outputs["elastic"])
-    if kinetic.size == 0:
+    """The energy audit of a run's outputs: max |:func:`energy_balance`| / max(KE + U) over the
+    saves (0 for an exact integration; 0 when nothing was saved)."""
+    balance = energy_balance(outputs)
+    if balance.size == 0:
         return 0.0
-    total = kinetic + elastic + np.asarray(outputs["dissipated"]) - np.asarray(outputs["external_work"])
-    peak = float(np.max(np.abs(kinetic + elastic))) or 1.0
-    return float(np.max(np.abs(total - total[0]))) / peak
+    peak = float(np.max(np.abs(np.asarray(outputs["kinetic"]) + np.asarray(outputs["elastic"])))) or 1.0
+    return float(np.max(np.abs(balance))) / peak

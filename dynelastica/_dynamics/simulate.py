@@ -13,7 +13,7 @@ from jaxtyping import Array, Float
 
 from .._errors import DynelasticaError, check_positive
 from .chunks import ChunkedRun, interruptible, progress_bar
-from .guards import ENERGY_TOLERANCE, check_stable_step, relative_imbalance, stability_limit
+from .guards import ENERGY_TOLERANCE, check_stable_step, energy_balance, relative_imbalance, stability_limit
 from .system import AbstractMechanicalSolver, MechanicalSystem, MechanicalTerm, State
 from .trajectory import Trajectory, save_at
 from .verlet import VelocityVerlet
@@ -129,15 +129,17 @@ def simulate(
             run that ends "complete"; above it the run ends "inaccurate".
 
     The run never raises once it has started: its ``status`` and ``message`` say how it ended
-    (docs/dynamics.md §5). It stops early where it diverges (a non-finite state, or a kinetic energy
+    (docs/dynamics.md §4.1). It stops early where it diverges (a non-finite state, or a kinetic energy
     beyond ``DIVERGENCE_FACTOR`` times the energy put in), where it exhausts ``max_steps``, or at a
     Ctrl-C (the run goes in chunks of about half a second, and the interrupt is honoured between
     chunks); the returned trajectory holds the saves before that point.
     """
+    chosen = dt is not None  # the default step is half the stability limit: nothing to check
     solver, dt = _checked_arguments(system, y0, duration, solver, dt)
     check_positive("dynamics.energy_tolerance", energy_tolerance)
     controller = diffrax.ConstantStepSize() if stepsize_controller is None else stepsize_controller
-    check_stable_step(system, solver, controller, dt, allow_unstable_step)
+    if chosen:
+        check_stable_step(system, solver, controller, dt, allow_unstable_step)
     if save_times is None and not (isinstance(saves, int) and saves >= 1):
         raise DynelasticaError(f"dynamics.saves must be an integer >= 1; got {saves!r}")
     ts = np.linspace(0.0, duration, saves) if save_times is None else np.asarray(save_times, dtype=float)
@@ -156,16 +158,4 @@ def simulate(
     run = ChunkedRun(system, y0, float(duration), dt, ts, solver, controller, max_steps, outputs)
     with interruptible() as interrupted, progress_bar(progress, duration) as bar:
         run.go(interrupted, bar)
-    return run.trajectory(energy_tolerance, interrupted.is_set())
-
-
-def energy_balance(outputs) -> np.ndarray:
-    """KE + U + D − W minus its initial value, aJ, per save (zero for an exact integration):
-    the energy audit of a :class:`Trajectory`'s ``outputs``."""
-    total = (
-        np.asarray(outputs["kinetic"])
-        + np.asarray(outputs["elastic"])
-        + np.asarray(outputs["dissipated"])
-        - np.asarray(outputs["external_work"])
-    )
-    return total - total[0] if total.size else total
+    return run.trajectory(energy_tolerance)
