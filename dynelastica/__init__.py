@@ -23,6 +23,9 @@ _EXPORTS: dict[str, str] = {
     "SceneError": "_errors",
     "SolverError": "_errors",
     "Status": "_status",
+    # JAX set-up
+    "set_compilation_cache": "_jax",
+    "compilation_cache_dir": "_jax",
     # tubes, bending and kinetic laws
     "Tube": "_tube",
     "AbstractBendingLaw": "_bending.base",

@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import argparse
 import importlib.resources
+import os
 import pathlib
 import sys
 import time
 
+from ._settings import CACHE_ENV
 from ._status import EXIT_CODES, USAGE_EXIT_CODE, Status
 from ._version import __version__
 
@@ -32,6 +34,13 @@ def _default_scene_text() -> str:
 
 
 def _run(args) -> int:
+    if args.no_cache:
+        if "dynelastica._jax" in sys.modules:  # called in a process that already runs JAX
+            from ._jax import set_compilation_cache
+
+            set_compilation_cache(None)
+        else:  # read when JAX starts, before its first compilation
+            os.environ[CACHE_ENV] = "off"
     from . import load_scene, parse_scene, save, solve_scene
     from ._io import check_output_path
     from ._report import summary
@@ -79,6 +88,11 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("scene", nargs="?", help="scene TOML file (default: the built-in default scene)")
     run.add_argument("-o", "--output", help="results file (default: out/<scene>.h5)")
     run.add_argument("--no-plot", action="store_true", help="do not write figures")
+    run.add_argument(
+        "--no-cache",
+        action="store_true",
+        help=f"do not use the persistent compilation cache (also: {CACHE_ENV}=off)",
+    )
     plot = sub.add_parser("plot", help="write the figures of a results file as PNG")
     plot.add_argument("results", help="results HDF5 file")
     plot.add_argument("-d", "--output-dir", help="folder for the PNGs (default: beside the file)")

@@ -161,3 +161,58 @@ def test_dynamic_scene_errors(tmp_path, capsys):
     scene.write_text(DYNAMIC.replace("length = 150.0", "length = 100.0"))
     assert main(["run", str(scene)]) == 2
     assert "must exceed geometry.load_at" in capsys.readouterr().err
+
+
+def _python(code_or_args, cache_home, **env):
+    """Run a fresh Python (``-c code`` or ``-m dynelastica …``) with the user cache folder at
+    ``cache_home`` and no cache setting but ``env``."""
+    import os
+    import subprocess
+    import sys
+
+    environment = {
+        k: v for k, v in os.environ.items() if k not in ("DYNELASTICA_CACHE", "JAX_COMPILATION_CACHE_DIR")
+    }
+    environment.update(XDG_CACHE_HOME=str(cache_home), **env)
+    args = ["-c", code_or_args] if isinstance(code_or_args, str) else list(code_or_args)
+    done = subprocess.run(
+        [sys.executable, *args], env=environment, capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    return done.stdout.strip()
+
+
+COMPILE = (
+    "import dynelastica as d, jax, jax.numpy as jnp; folder = d.compilation_cache_dir(); "
+    "jax.jit(lambda x: jnp.sin(x) * 2)(jnp.ones(3)).block_until_ready(); print(folder)"
+)
+
+
+def test_persistent_compilation_cache_is_on_by_default_and_can_be_turned_off(tmp_path):
+    folder = tmp_path / "on" / "dynelastica" / "jax"
+    assert _python(COMPILE, tmp_path / "on") == str(folder)  # the user's cache folder
+    assert any(folder.iterdir())  # the compiled function was written
+    elsewhere = tmp_path / "chosen"
+    assert _python(COMPILE, tmp_path / "on", DYNELASTICA_CACHE=str(elsewhere)) == str(elsewhere)
+    assert any(elsewhere.iterdir())
+    assert _python(COMPILE, tmp_path / "off", DYNELASTICA_CACHE="off") == "None"
+    assert not (tmp_path / "off").exists()
+    scene = tmp_path / "tp.toml"
+    scene.write_text(SCENE.replace("points = 10", "points = 2"))
+    run = ["-m", "dynelastica", "run", str(scene), "-o", str(tmp_path / "tp.h5"), "--no-plot", "--no-cache"]
+    assert "wrote" in _python(run, tmp_path / "cli")
+    assert not (tmp_path / "cli").exists()
+
+
+def test_shooting_compiles_without_host_callbacks():
+    """JAX does not store code with host callbacks in its persistent cache; diffrax's argument checks
+    on traced values are such callbacks unless traced as NaN (dynelastica/_jax.py ``compiled``)."""
+    import jax.numpy as jnp
+
+    import dynelastica as d
+    from dynelastica._resonance import shooting
+
+    system = d.dynamic_beam(d.Tube.from_preset("20-walled"), "energetic", 200.0, 2)
+    problem = shooting.shooting_problem(system, None, None)
+    text = shooting._solve.lower(problem, problem.guess(5.0), jnp.asarray(5.0)).as_text()
+    assert "callback" not in text

@@ -7,6 +7,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from .._jax import compiled
 from .beam import Beam
 
 
@@ -27,7 +28,7 @@ def stiffness_matrix(beam: Beam, q: Float[Array, " dofs"]) -> Float[Array, "dofs
     return jax.hessian(beam.elastic_energy)(q)
 
 
-@eqx.filter_jit
+@compiled
 def modal_analysis(
     beam: Beam,
     q: Float[Array, " dofs"] | None = None,

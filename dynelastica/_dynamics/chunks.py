@@ -17,6 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array
 
+from .._jax import compiled
 from .._status import Status
 from .guards import (
     DIVERGENCE_FACTOR,
@@ -82,7 +83,7 @@ class _Carry(eqx.Module):
     initial_energy: Array
 
 
-@eqx.filter_jit
+@compiled
 def _chunk(
     system, y0, t0, t1, dt, ts, solver, controller, controller_state, max_steps, extra, carry, fresh, guard
 ):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -12,6 +11,7 @@ from jaxtyping import Array, Float
 from .._beam.beam import Beam
 from .._beam.modal import modal_analysis
 from .._errors import DynelasticaError, SolverError
+from .._jax import compiled
 from .._numerics.continuation import ContinuationOptions, natural_parameter
 from .system import MechanicalSystem
 
@@ -36,7 +36,7 @@ def _axial_mask(beam: Beam) -> np.ndarray:
     return np.isin(beam.free % 4, (0, 2))
 
 
-@eqx.filter_jit
+@compiled
 def relax_axial(beam: Beam, q: Float[Array, " dofs"]) -> Float[Array, " dofs"]:
     """Keep the transverse DOFs of ``q`` and put the axial ones (x, x') in equilibrium (Newton).
 
@@ -73,7 +73,7 @@ def mode_state(beam: Beam, mode: int, tip_amplitude: float) -> Float[Array, " do
 EQUILIBRIUM_TOLERANCE = 1e-7
 
 
-@eqx.filter_jit
+@compiled
 def _equilibrium_step(system: MechanicalSystem, q, t, fraction, scale, trust_region: bool = False):
     def residual(q, args):
         return (system.internal_force(q) + fraction * system.external_force(t, q)) / scale

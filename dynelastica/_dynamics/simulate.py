@@ -5,13 +5,13 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import diffrax
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
 from .._errors import DynelasticaError, check_positive
+from .._jax import compiled
 from .chunks import ChunkedRun, interruptible, progress_bar
 from .guards import ENERGY_TOLERANCE, check_stable_step, energy_balance, relative_imbalance, stability_limit
 from .system import AbstractMechanicalSolver, MechanicalSystem, MechanicalTerm, State
@@ -54,7 +54,7 @@ def initial_state(system: MechanicalSystem, q0=None, v0=None, phase=None) -> Sta
     return State(q=q, p=p, work=zero, dissipated=zero, phase=phase, phase_dissipated=zero)
 
 
-@eqx.filter_jit
+@compiled
 def _integrate(system, y0, t1, dt, ts, solver, controller, max_steps, progress_meter, extra):
     """One diffrax solve over [0, t1] (the vmapped ring-down runs)."""
     sol = diffrax.diffeqsolve(

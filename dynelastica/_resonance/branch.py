@@ -6,7 +6,6 @@ from __future__ import annotations
 import dataclasses
 import time
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -14,6 +13,7 @@ import optimistix as optx
 
 from .._dynamics.system import MechanicalSystem
 from .._errors import DynelasticaError
+from .._jax import compiled
 from .._numerics.continuation import ArclengthStep, ContinuationOptions
 from .shooting import NEWTON_TOL, _continued_orbit, _Shooting, shooting_problem
 
@@ -123,7 +123,7 @@ def _null_tangent(problem: _Shooting, z, previous, scale):
     return t / jnp.linalg.norm(t)
 
 
-@eqx.filter_jit
+@compiled
 def _solve_arclength(problem: _Shooting, predicted, tangent, scale):
     """The corrector: Newton on (shooting residual, tangent·(z − predicted)) from the predictor; then
     the orbit's full residual, tip peak, peak curvature and the family's tangent there."""

@@ -29,6 +29,7 @@ from .._dynamics.simulate import MAX_STEPS, _integrate, initial_state, stable_st
 from .._dynamics.system import MechanicalSystem
 from .._dynamics.verlet import VelocityVerlet
 from .._errors import DynelasticaError
+from .._jax import compiled
 from .signal import RingDown, ring_down
 
 #: samples per mode-1 period of the tip signal: ring_down's ω error is ~1e-12 from ~48 samples
@@ -87,7 +88,7 @@ def _one_run(system, y0, duration, dt, saves: int):
     return ts, saved["tip_displacement"][:, 1]
 
 
-@eqx.filter_jit
+@compiled
 def _batched_runs(system, states, durations, dts, saves: int, batched_system: bool):
     """(times, tip signals), each (batch, saves), of vmapped Verlet runs over initial ``states`` with
     their own durations and steps (and systems, when ``batched_system``). One compilation per beam

@@ -16,6 +16,7 @@ from .._dynamics.initial import mode_state, relax_axial, transverse_modes
 from .._dynamics.system import MechanicalSystem, MechanicalTerm, State
 from .._dynamics.verlet import VelocityVerlet
 from .._errors import DynelasticaError
+from .._jax import compiled
 from .._numerics.continuation import ContinuationOptions, natural_parameter
 
 #: Newton tolerance on the (scaled, O(1)) unknowns. The residual floor is ~4e-10 (round-off through
@@ -112,7 +113,7 @@ class _Shooting(eqx.Module):
         return jnp.concatenate([x, jnp.zeros(1)])
 
 
-@eqx.filter_jit
+@compiled
 def _solve(problem: _Shooting, x0, amplitude):
     solver = optx.Newton(rtol=NEWTON_TOL, atol=NEWTON_TOL)
     sol = optx.root_find(problem.residual, solver, x0, amplitude, max_steps=NEWTON_STEPS, throw=False)
@@ -122,7 +123,7 @@ def _solve(problem: _Shooting, x0, amplitude):
 
 
 #: one compilation per beam structure and batch size (not a new vmap per call)
-_solve_batch = eqx.filter_jit(eqx.filter_vmap(_solve, in_axes=(None, 0, 0)))
+_solve_batch = compiled(eqx.filter_vmap(_solve, in_axes=(None, 0, 0)))
 
 
 def shooting_problem(

@@ -39,6 +39,7 @@ from .._dynamics.solvers import solver_from_name
 from .._dynamics.system import MechanicalSystem, State
 from .._dynamics.verlet import VelocityVerlet
 from .._errors import DynelasticaError, check_positive
+from .._jax import compiled
 from .._loads.loads import DistributedForce
 from .._loads.time_functions import Chirp, Constant
 from .sweep_record import Sweep, cycle_amplitudes
@@ -129,7 +130,7 @@ def _solver_and_step(
     return name, solver_object, step
 
 
-@eqx.filter_jit
+@compiled
 def _steady_state(system: MechanicalSystem, y0: State, unit: jax.Array, omega, amplitude):
     """(q, p) of the linear steady state under ``amplitude`` · sin(ω t) · ``unit`` about ``y0`` at t = 0."""
     beam = system.beam
@@ -156,7 +157,7 @@ def _save_times(chirp: Chirp, samples_per_cycle: int) -> np.ndarray:
     return np.minimum(np.maximum.accumulate(ts), float(chirp.duration))
 
 
-@eqx.filter_jit
+@compiled
 def _equilibrium_residual(system: MechanicalSystem, y0: State):
     """(max |F_int + F_ext(0)|, max |F_ext(0)|, max |p|) at ``y0`` (jit: eager evaluation costs seconds)."""
     external = system.external_force(0.0, y0.q)

@@ -3,12 +3,12 @@
 
 from __future__ import annotations
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from .._errors import SceneError
+from .._jax import compiled
 from .._material import material as make_material
 from .._results.static import StaticResult, StudyResult
 from .._static.base import PathSolution
@@ -18,7 +18,7 @@ from .registry import static_problem
 from .schema import Scene
 
 
-@eqx.filter_jit
+@compiled
 def solve_static(problem, material, path) -> PathSolution:
     """``problem.solve(material, path)``, compiled once per problem structure and path length."""
     return problem.solve(material, path)

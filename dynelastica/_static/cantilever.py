@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 
 from .._custom_types import Scalar, ScalarLike
 from .._errors import DynelasticaError, _concrete, check_positive
+from .._jax import compiled
 from . import _monge
 from .base import AbstractStaticProblem, PathSolution, Shapes
 
@@ -137,7 +137,7 @@ class ThreePoint(AbstractStaticProblem):
         )
 
 
-@eqx.filter_jit
+@compiled
 def _shapes(material, load_at, length, forces, boundaries, indices, mirror: bool) -> Shapes:
     def one(force, boundary):
         x, y, rippled = _monge.shape(material, load_at, length, force, boundary)

@@ -23,6 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._errors import DynelasticaError, check_positive
+from .._jax import compiled
 from . import _elastica
 from .base import AbstractStaticProblem, PathSolution, Shapes
 
@@ -171,13 +172,13 @@ class Forest(AbstractStaticProblem):
         )
 
 
-@eqx.filter_jit
+@compiled
 def _solve_tubes(material, length, psi, gaps):
     per_tube = jax.vmap(lambda g: _elastica.solve_path(material, length, psi, g), in_axes=1, out_axes=1)
     return per_tube(gaps)
 
 
-@eqx.filter_jit
+@compiled
 def _centreline(material, length, psi, gaps, nodes: int = 101):
     alpha, theta_l, _, _, _, _, theta_b = _elastica.solve_path(material, length, psi, gaps)
     return _elastica.centreline(material, length, psi, alpha[-1], theta_l[-1], theta_b[-1], nodes)

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import dataclasses
 
-import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from .._jax import compiled
 from .._material import material as make_material
 from .._tube import Tube
 from . import _monge
@@ -41,7 +41,7 @@ class SizeEffectEntry:
         return ratio
 
 
-@eqx.filter_jit
+@compiled
 def _solve(problem, material, path):
     return problem.solve(material, path)
 

@@ -37,6 +37,7 @@ import jax.numpy as jnp
 
 from .._custom_types import Scalar, ScalarLike
 from .._errors import DynelasticaError, _concrete
+from .._jax import compiled
 from .._material import QuasiStaticMaterial
 from ._tip_load_ode import (
     _FAST,
@@ -184,7 +185,7 @@ def solve_path(material: QuasiStaticMaterial | _Law, length, angle, loads, direc
     return out
 
 
-_solve_path_jit = eqx.filter_jit(solve_path)
+_solve_path_jit = compiled(solve_path)
 
 
 def profile(material, length, angle, alpha, m0, sigma, steps, nodes: int):
@@ -327,7 +328,7 @@ class TipLoad(AbstractStaticProblem):
         return Shapes(path_index=indices, x=x, y=y, rippled=rippled)
 
 
-@eqx.filter_jit
+@compiled
 def _profiles_jit(law: _Law, length, angle, alpha, m0, sigma, steps, nodes: int):
     def one(a, m, s):
         return profile(law, length, angle, a, m, s, steps, nodes)

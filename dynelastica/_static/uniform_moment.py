@@ -20,6 +20,7 @@ import optimistix as optx
 
 from .._custom_types import Scalar, ScalarLike
 from .._errors import DynelasticaError, check_positive
+from .._jax import compiled
 from .base import AbstractStaticProblem, PathSolution, Shapes
 
 _CONTROLS = ("moment", "curvature")
@@ -159,7 +160,7 @@ class UniformMoment(AbstractStaticProblem):
             y = _sin_integral(0.0, k_h, l_h) + _sin_integral(theta_b, k_l, l_l)
             return x, jnp.sign(moment) * y, s < s_b
 
-        x, y, rippled = jax.jit(jax.vmap(one))(
+        x, y, rippled = compiled(jax.vmap(one))(
             solution.extras["moment"][indices], solution.extras["rippled_fraction"][indices]
         )
         return Shapes(path_index=jnp.asarray(indices), x=x, y=y, rippled=rippled)

@@ -1,0 +1,67 @@
+"""Start-up and second-run cost of the command line (issue 14, item 1).
+
+Each row is a fresh process, as a user runs it, timed by wall clock: ``dynelastica --help`` (median
+of 5), a static scene (runs/cantilever_cycle_energetic.toml, with its figures) and the main job
+(``dynelastica run``, the default scene), each run twice on an empty persistent compilation cache
+(a temporary folder) and once with the cache off (``--no-cache``). The ratio column is the run
+against the first (cold-cache) run of the same scene.
+
+Usage: python analysis/bench_startup.py [--skip-main-job]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+STATIC = ROOT / "runs" / "cantilever_cycle_energetic.toml"
+
+
+def timed(args: list[str], env: dict, cwd: pathlib.Path) -> float:
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "dynelastica", *args], env=env, cwd=cwd, capture_output=True)
+    wall = time.perf_counter() - start
+    if done.returncode != 0:
+        raise SystemExit(f"dynelastica {' '.join(args)} failed:\n{done.stderr.decode()}")
+    return wall
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--skip-main-job", action="store_true")
+    options = parser.parse_args()
+    with tempfile.TemporaryDirectory() as folder:
+        work = pathlib.Path(folder)
+        env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
+        env["DYNELASTICA_CACHE"] = str(work / "cache")
+        rows = [
+            (
+                "dynelastica --help (median of 5)",
+                statistics.median(timed(["--help"], env, work) for _ in range(5)),
+                None,
+            )
+        ]
+        scenes = [("static scene, figures", ["run", str(STATIC), "-o", "static.h5"])]
+        if not options.skip_main_job:
+            scenes.append(("main job (default scene)", ["run", "-o", "default.h5"]))
+        for name, args in scenes:
+            cold = timed(args, env, work)
+            warm = timed(args, env, work)
+            off = timed([*args, "--no-cache"], env, work)
+            rows += [(f"{name}: 1st run, empty cache", cold, 1.0)]
+            rows += [(f"{name}: 2nd run, cache", warm, warm / cold), (f"{name}: cache off", off, off / cold)]
+            print(f"  measured {name}: {cold:.2f} / {warm:.2f} / {off:.2f} s", flush=True)
+    print(f"{'command line, fresh process each':<48} {'wall s':>7} {'ratio':>6}")
+    for name, wall, ratio in rows:
+        print(f"{name:<48} {wall:7.2f} {'' if ratio is None else f'{ratio:6.2f}':>6}")
+
+
+if __name__ == "__main__":
+    main()
