@@ -82,6 +82,8 @@ _EXPORTS: dict[str, str] = {
     "ImplicitMidpoint": "_dynamics.implicit",
     "solver_from_name": "_dynamics.solvers",
     "default_step": "_dynamics.solvers",
+    "choose_solver": "_dynamics.solvers",
+    "SolverChoice": "_dynamics.solvers",
     "simulate": "_dynamics.simulate",
     "initial_state": "_dynamics.simulate",
     "stable_step": "_dynamics.simulate",

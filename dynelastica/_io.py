@@ -158,6 +158,7 @@ def _write_dynamic(f: h5py.File, result) -> None:
     if result.static is not None:
         _write_path(f.create_group("static/path"), result.static)
     f.attrs["solver"] = result.solver
+    f.attrs["solver_reason"] = result.solver_reason
     f.attrs["dt"] = result.dt
     f.attrs["steps"] = int(result.trajectory.steps)
     f.attrs["wall_time"] = result.wall_time

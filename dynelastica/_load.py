@@ -149,6 +149,7 @@ def _dynamic(f: h5py.File, scene: Scene, status: Status, message: str) -> Dynami
         status=status,
         message=message,
         element_length=_element_length(scene, "phase" in trajectory.outputs),
+        solver_reason=_text(attrs.get("solver_reason", "")),
     )
 
 

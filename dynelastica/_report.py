@@ -66,6 +66,8 @@ def _dynamic(result: DynamicResult) -> list[str]:
         f"{int(traj.steps)} steps of {result.dt:.4g} ps ({result.solver}) to t = "
         f"{float(traj.final_time):.6g} ps in {result.wall_time:.2f} s"
     ]
+    if result.solver_reason:
+        lines.append(f"solver: {result.solver_reason}")
     if len(traj.time):
         tolerance = result.scene.dynamic.energy_tolerance
         lines.append(

@@ -170,3 +170,20 @@ def stopped_early(result: d.StaticResult, points: int, message: str) -> d.Static
         units=solution.units,
     )
     return d.StaticResult(result.scene, result.path, short, None, None, d.Status.FAILED, message)
+
+
+def free_vibration(*, law="harmonic", length=1000.0, elements=4, amplitude=20.0, **dynamics) -> dict:
+    """A free-vibration scene (dict): 20-walled cantilever released from mode 1 at ``amplitude`` nm,
+    undamped; by default tests/test_reliability.py's D (harmonic, 1000 nm, 4 elements, 20 nm).
+    ``dynamics``: keys of its [dynamics] table."""
+    return {
+        "problem": "cantilever",
+        "law": law,
+        "mode": "dynamic",
+        "tube": {"preset": "20-walled"},
+        "geometry": {"length": length},
+        "discretisation": {"elements": elements},
+        "dynamics": {"duration": 2e4, "progress": False, **dynamics},
+        "initial": {"shape": "mode", "mode": 1, "tip_amplitude": amplitude},
+        "output": {"figures": False},
+    }

@@ -130,8 +130,10 @@ def test_dynamic_run_writes_time_series_audit_and_path(tmp_path, capsys):
     assert main(["run", str(scene), "-o", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "energy audit" in printed and "dyn_energy.png" in printed
+    assert "solver: auto → verlet: the load path spans 3.1 mode-1 periods" in printed
     with h5py.File(out) as f:
         assert f.attrs["status"] == "complete" and f.attrs["solver"] == "verlet"
+        assert f.attrs["solver_reason"].startswith("auto → verlet")  # printed too
         n = f["time"].shape[0]
         assert n >= 101 and f["tip/displacement"].shape == (n, 2)
         for name in ("kinetic", "elastic", "external_work", "dissipated", "balance"):

@@ -38,8 +38,10 @@ points = 20
 """
 
 
-def scene(law, duration, kinetics=""):
-    return d.parse_scene(SCENE.format(law=law, duration=duration) + kinetics)
+def scene(law, duration, kinetics="", auto=False):
+    """The cycle of ``law`` over ``duration`` ps; ``auto``: without naming the solver."""
+    text = SCENE.format(law=law, duration=duration)
+    return d.parse_scene((text.replace('solver = "implicit"\n', "") if auto else text) + kinetics)
 
 
 def deviation(result):
@@ -60,10 +62,12 @@ def audit(result):
 
 @pytest.fixture(scope="module")
 def frictional():
-    return {t: run_dynamic(scene("frictional", t)) for t in (1e4, 4e4)}
+    # the slow cycle names no solver: "auto" must take the implicit one (the same run)
+    return {1e4: run_dynamic(scene("frictional", 1e4)), 4e4: run_dynamic(scene("frictional", 4e4, auto=True))}
 
 
 def test_frictional_cycle_tends_to_the_static_loop(frictional):
+    assert frictional[4e4].solver == "implicit" and "quasi-static" in frictional[4e4].solver_reason
     slow, fast = deviation(frictional[4e4]), deviation(frictional[1e4])
     # measured (deflection, rippled length): (0.185, 0.095) at 1e4 ps, (0.068, 0.049) at 4e4 ps (6
     # elements of 25 nm: the rippled length also carries a spatial error, see docs/benchmarks.md)
@@ -118,12 +122,13 @@ def test_viscous_law_between_energetic_and_frictional(frictional):
 
 
 def test_a_law_from_one_file_runs_in_a_scene():
-    """kinetics/power_law.py is the docs' example: registered by its file alone. Run with the Verlet
-    solver (the other phase-state solver; cheaper to compile), a fast 2e3 ps cycle."""
-    text = SCENE.format(law="power-law", duration=2e3).replace('solver = "implicit"', 'solver = "verlet"')
+    """kinetics/power_law.py is the docs' example: registered by its file alone. A fast 2e3 ps cycle
+    (3.1 mode-1 periods) naming no solver: "auto" takes Verlet, the other phase-state solver."""
+    text = SCENE.format(law="power-law", duration=2e3).replace('solver = "implicit"\n', "")
     text = text.replace("dt = 31.25", "") + "[kinetics]\neta = 1.0\nexponent = 0.5\n"
     r = run_dynamic(d.parse_scene(text))
     assert r.status == "complete" and r.solver == "verlet"
+    assert r.solver_reason.startswith("auto → verlet: the load path spans 3.1 mode-1 periods")
     # Verlet's audit closes to O(h²): measured 1.6e-7 of the peak energy
     assert audit(r) < 1e-6
     assert float(r.trajectory.outputs["phase_dissipated"][-1]) > 0

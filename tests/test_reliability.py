@@ -16,27 +16,12 @@ import time
 import h5py
 import numpy as np
 import pytest
-from catalogue import study_result
+from catalogue import free_vibration, study_result
 
 import dynelastica as d
 from dynelastica._cli import main
 from dynelastica._scene.toml import to_toml
 from dynelastica._status import worst
-
-
-def free_vibration(**dynamics) -> dict:
-    """D: 20-walled, 1000 nm, 4 elements, undamped, released from mode 1 at 20 nm."""
-    return {
-        "problem": "cantilever",
-        "law": "harmonic",
-        "mode": "dynamic",
-        "tube": {"preset": "20-walled"},
-        "geometry": {"length": 1000.0},
-        "discretisation": {"elements": 4},
-        "dynamics": {"duration": 2e4, "progress": False, **dynamics},
-        "initial": {"shape": "mode", "mode": 1, "tip_amplitude": 20.0},
-        "output": {"figures": False},
-    }
 
 
 def write(tmp_path, scene: dict, name: str = "scene.toml"):
@@ -117,7 +102,8 @@ def test_a_large_energy_error_is_inaccurate_and_halving_the_step_reduces_it_four
 
 # 3. Ctrl-C stops a dynamic run within about a second and writes what it computed
 def test_ctrl_c_interrupts_a_dynamic_run_and_writes_its_prefix(tmp_path):
-    scene = free_vibration(duration=2e8, saves=100_001, progress=True)
+    # 6.7e7 Verlet steps: more than the default max_steps (a run refused before it starts), so raised
+    scene = free_vibration(duration=2e8, saves=100_001, progress=True, max_steps=100_000_000)
     scene["discretisation"]["elements"] = 2
     out = tmp_path / "long.h5"
     command = [sys.executable, "-m", "dynelastica", "run", str(write(tmp_path, scene)), "-o", str(out)]

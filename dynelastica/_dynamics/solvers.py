@@ -3,6 +3,8 @@ object (scenes, sweeps), as in diffrax a solver is an object passed in (docs/dyn
 
 from __future__ import annotations
 
+import dataclasses
+
 import diffrax
 import jax
 import numpy as np
@@ -14,6 +16,8 @@ from .simulate import stable_step
 from .system import AbstractMechanicalSolver, MechanicalSystem
 from .verlet import VelocityVerlet
 
+#: ``dynamics.solver`` that picks the solver from the run (:func:`choose_solver`); the default
+AUTO = "auto"
 #: scene name → diffrax solver class (``dynamics.solver``)
 SOLVERS: dict[str, type[diffrax.AbstractSolver]] = {
     "verlet": VelocityVerlet,
@@ -69,3 +73,55 @@ def default_step(solver: diffrax.AbstractSolver, system: MechanicalSystem) -> fl
     if isinstance(solver, ImplicitMidpoint):
         return IMPLICIT_STEPS_FRACTION * 2 * np.pi / lowest_frequency(system)
     return stable_step(system)
+
+
+#: ``solver = "auto"``: a load path that spans at least this many mode-1 periods is followed
+#: quasi-statically, where the mode-1 phase error of the implicit step (T₁/40) does not matter
+QUASI_STATIC_PERIODS = 20.0
+#: cost of one implicit step over one Verlet step on the same mesh: measured 26× (8 elements) to 108×
+#: (256 elements), 40× at 64 (docs/benchmarks.md, "Dynamic solvers: per-step cost")
+IMPLICIT_STEP_COST = 40.0
+
+
+@dataclasses.dataclass(frozen=True)
+class SolverChoice:
+    """What ``solver = "auto"`` picked: the solver's scene name, its default step (ps) and why."""
+
+    name: str
+    dt: float
+    reason: str
+
+
+def choose_solver(system: MechanicalSystem, duration: float, *, load_path: bool) -> SolverChoice:
+    """The time stepper for a run of ``duration`` ps (``dynamics.solver = "auto"``, docs/dynamics.md §4).
+
+    Velocity Verlet (symplectic, second order, its step half the stability limit 2/ω_max, so every
+    mode of the mesh is resolved) unless the run follows a ``load_path`` over at least
+    ``QUASI_STATIC_PERIODS`` mode-1 periods *and* the implicit solver at T₁/40 would cost less
+    (its steps × ``IMPLICIT_STEP_COST`` fewer than Verlet's steps): then the implicit midpoint /
+    discrete-gradient solver, whose step is set by accuracy, not by the fastest axial wave. A free
+    vibration, a ring-down or a short or fast run stays on Verlet; both carry a phase state.
+    """
+    period = 2 * np.pi / lowest_frequency(system)
+    verlet_dt, implicit_dt = stable_step(system), IMPLICIT_STEPS_FRACTION * period
+    periods = duration / period
+    verlet_steps, implicit_steps = int(np.ceil(duration / verlet_dt)), int(np.ceil(duration / implicit_dt))
+    steps = f"Verlet {verlet_steps} steps of {verlet_dt:.4g} ps, implicit {implicit_steps} of {implicit_dt:.4g} ps"
+    if not load_path:
+        why = f"no load path (a free, ring-down or driven run) over {periods:.3g} mode-1 periods"
+    elif periods < QUASI_STATIC_PERIODS:
+        why = (
+            f"the load path spans {periods:.3g} mode-1 periods (< {QUASI_STATIC_PERIODS:g}: not quasi-static)"
+        )
+    elif implicit_steps * IMPLICIT_STEP_COST >= verlet_steps:
+        why = (
+            f"the load path spans {periods:.3g} mode-1 periods, but Verlet's steps cost less than the implicit "
+            f"solver's at ~{IMPLICIT_STEP_COST:g}× per step"
+        )
+    else:
+        why = (
+            f"the load path spans {periods:.3g} mode-1 periods (≥ {QUASI_STATIC_PERIODS:g}: quasi-static) and "
+            f"the implicit steps, at ~{IMPLICIT_STEP_COST:g}× the cost of a Verlet step, cost less"
+        )
+        return SolverChoice("implicit", implicit_dt, f"auto → implicit: {why} ({steps})")
+    return SolverChoice("verlet", verlet_dt, f"auto → verlet: {why} ({steps})")

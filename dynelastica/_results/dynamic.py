@@ -27,6 +27,7 @@ class DynamicResult:
         static: the static (rate → 0) solution of the same path, or None.
         status, message: how the run ended (:class:`Status`) and where/why.
         element_length: of the beam, nm (three-point: of the half model, arc length from the centre).
+        solver_reason: why ``dynamics.solver = "auto"`` picked ``solver`` ("" when the scene named it).
     """
 
     scene: Scene
@@ -40,3 +41,4 @@ class DynamicResult:
     status: Status = Status.COMPLETE
     message: str = ""
     element_length: float = float("nan")
+    solver_reason: str = ""

@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 from .._dynamics.guards import ENERGY_TOLERANCE
-from .._dynamics.solvers import SOLVERS
+from .._dynamics.solvers import AUTO, SOLVERS
 from .._errors import SceneError
 from .fields import _direction, _integer, _non_negative, _number, _numbers, _table, _unknown
 from .schema import DistributedLoadSpec, DriveSpec, DynamicSpec, ResonanceSpec
@@ -47,9 +47,11 @@ def _parse_dynamic(data: dict) -> DynamicSpec:
         raise SceneError("[resonance] and [drive] need problem = 'cantilever' (a cantilevered tube)")
     if "duration" not in dyn and resonance is None and drive is None:
         raise SceneError('dynamics.duration (ps) is required with mode = "dynamic"')
-    solver = dyn.get("solver", "verlet")
-    if solver not in SOLVERS:
-        raise SceneError(f"dynamics.solver = {solver!r} is unknown; choose one of {', '.join(SOLVERS)}")
+    solver = dyn.get("solver", AUTO)
+    if solver != AUTO and solver not in SOLVERS:
+        raise SceneError(
+            f"dynamics.solver = {solver!r} is unknown; choose one of {AUTO}, {', '.join(SOLVERS)}"
+        )
     shape = init.get("shape", "rest")
     if shape not in ("rest", "mode", "static"):
         raise SceneError(f"initial.shape = {shape!r} is unknown; choose one of rest, mode, static")

@@ -9,7 +9,7 @@ from typing import Any
 
 from kinetics.nucleation import nucleation_from_spec
 
-from .._dynamics.solvers import SOLVERS, carries_phase_state
+from .._dynamics.solvers import AUTO, SOLVERS, carries_phase_state
 from .._errors import DynelasticaError, SceneError
 from .._material import kinetic_law, law_names
 from .._static.path import LoadPath
@@ -209,7 +209,7 @@ def _parse_mode_tables(data: dict, problem: str, mode: str, law: str, phase_stat
         return None
     problem_class(problem, "dynamic")  # a problem with no dynamic version: the error names the choices
     dynamic = _parse_dynamic(data)
-    if phase_state and not carries_phase_state(SOLVERS[dynamic.solver]):
+    if phase_state and dynamic.solver != AUTO and not carries_phase_state(SOLVERS[dynamic.solver]):
         choices = ", ".join(name for name, cls in SOLVERS.items() if carries_phase_state(cls))
         raise SceneError(
             f"dynamics.solver = {dynamic.solver!r} cannot evolve the phase state of law = {law!r}; "

@@ -14,8 +14,9 @@ from .._dynamics.build import law_kinetics
 from .._dynamics.initial import mode_state, static_equilibrium, transverse_modes
 from .._dynamics.problems import PathReader
 from .._dynamics.simulate import MAX_STEPS, Trajectory, initial_state, simulate
-from .._dynamics.solvers import default_step, solver_from_name
+from .._dynamics.solvers import AUTO, choose_solver, default_step, solver_from_name
 from .._dynamics.system import MechanicalSystem, State
+from .._errors import DynelasticaError
 from .._loads.loads import DistributedForce
 from .._loads.time_functions import Harmonic, PiecewiseLinear
 from .._material import material
@@ -81,10 +82,17 @@ def run_dynamic(scene: Scene) -> DynamicResult:
     saves = np.linspace(0.0, spec.duration, spec.saves)
     if scene.path is not None:
         saves = np.union1d(saves, np.linspace(0.0, spec.duration, len(scene.path)))
+    name, reason, dt = spec.solver, "", spec.dt
+    if name == AUTO:
+        slow_load = spec.distributed is not None and spec.distributed.magnitude is not None
+        choice = choose_solver(system, spec.duration, load_path=scene.path is not None or slow_load)
+        name, reason, dt = choice.name, choice.reason, choice.dt if dt is None else dt
     solver, controller = solver_from_name(
-        spec.solver, phase_state=system.kinetics is not None, rtol=spec.rtol, atol=spec.atol
+        name, phase_state=system.kinetics is not None, rtol=spec.rtol, atol=spec.atol
     )
-    dt = spec.dt if spec.dt is not None else default_step(solver, system)
+    dt = default_step(solver, system) if dt is None else dt
+    if controller is None:
+        _check_step_count(system, spec, name, dt)
     start = time.perf_counter()
     trajectory = simulate(
         system,
@@ -118,12 +126,30 @@ def run_dynamic(scene: Scene) -> DynamicResult:
         modal,
         path,
         float(dt),
-        spec.solver,
+        name,
         wall,
         static,
         status,
         message,
         float(system.beam.mesh.element_length),
+        reason,
+    )
+
+
+def _check_step_count(system: MechanicalSystem, spec, name: str, dt: float) -> None:
+    """Refuse, before it starts, a fixed-step run whose step count would exceed its max_steps."""
+    limit = spec.max_steps or MAX_STEPS
+    steps = int(np.ceil(spec.duration / dt))
+    if steps <= limit:
+        return
+    if name == "verlet":
+        other = choose_solver(system, spec.duration, load_path=True)
+        hint = f'solver = "implicit" would take ~{int(np.ceil(spec.duration / other.dt))} steps of {other.dt:.4g} ps'
+    else:
+        hint = "a larger dynamics.dt, a shorter duration or a larger dynamics.max_steps"
+    raise DynelasticaError(
+        f"dynamics.duration = {spec.duration:g} ps needs ~{steps} steps of {dt:.4g} ps with solver = "
+        f"{name!r}, more than dynamics.max_steps = {limit}: not started; {hint}"
     )
 
 

@@ -69,7 +69,7 @@ class DynamicSpec:
     duration: float = 0.0
     damping: float = 0.0
     dt: float | None = None
-    solver: str = "verlet"
+    solver: str = "auto"
     rtol: float = 1e-8
     atol: float = 1e-10
     saves: int = 1001
