@@ -10,7 +10,8 @@
 
 The cache folder is ``$DYNELASTICA_CACHE`` if set (``off``, ``0``, ``false`` or ``no`` turn the cache
 off), else the platform's user cache folder (``$XDG_CACHE_HOME`` or ``~/.cache`` on Linux) +
-``dynelastica/jax``. A cache folder the user gave JAX itself (``JAX_COMPILATION_CACHE_DIR``) is kept.
+``dynelastica/jax``. A cache folder the user gave JAX itself (``JAX_COMPILATION_CACHE_DIR``) is kept. A
+named folder that cannot be written is an error; an unwritable default folder leaves the cache off.
 :func:`set_compilation_cache` changes it from Python, before the process's first compilation (JAX
 decides once per process whether it uses the cache, at its first compilation).
 """
@@ -24,20 +25,40 @@ import pathlib
 import equinox as eqx
 import jax
 
-from ._settings import default_cache_dir, requested_cache
+from ._settings import CACHE_ENV, default_cache_dir, requested_cache
 
 jax.config.update("jax_enable_x64", True)
+
+
+def _writable(folder: pathlib.Path) -> bool:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return False
+    return os.access(folder, os.W_OK | os.X_OK)
 
 
 def set_compilation_cache(path: str | os.PathLike | None = "default") -> pathlib.Path | None:
     """Turn JAX's persistent compilation cache on in ``path`` (``"default"``: the user's cache folder,
     ``<user cache>/dynelastica/jax``), or off (``None``). Returns the folder in use (None when off).
     Call it before the process compiles anything: JAX settles whether it uses the cache at its first
+    compilation. A folder that cannot be created or written raises a DynelasticaError; the default
+    folder in that case (a read-only home) leaves the cache off, as JAX would otherwise warn at every
     compilation."""
     if path is None:
         jax.config.update("jax_enable_compilation_cache", False)
         return None
-    folder = default_cache_dir() if isinstance(path, str) and path == "default" else pathlib.Path(path)
+    default = isinstance(path, str) and path == "default"
+    folder = default_cache_dir() if default else pathlib.Path(path)
+    if not _writable(folder):
+        if default:
+            return set_compilation_cache(None)
+        from ._errors import DynelasticaError
+
+        raise DynelasticaError(
+            f"compilation cache folder {str(folder)!r} cannot be created or written (from {CACHE_ENV} or "
+            f"set_compilation_cache); give a writable folder, or {CACHE_ENV}=off"
+        )
     jax.config.update("jax_enable_compilation_cache", True)
     jax.config.update("jax_compilation_cache_dir", str(folder))
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
