@@ -1,4 +1,4 @@
-"""JAX as dynelastica uses it (docs/api.md §8). Imported by every module that builds arrays (through
+"""JAX as dynelastica uses it (docs/api.md §6). Imported by every module that builds arrays (through
 ``_custom_types``) and before any public name is loaded (``dynelastica.__getattr__``):
 
 - float64 on (``jax_enable_x64``): the accuracy the library claims, and its eigenproblems, need it;

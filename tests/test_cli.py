@@ -202,9 +202,8 @@ def test_persistent_compilation_cache_is_on_by_default_and_can_be_turned_off(tmp
     blocked = tmp_path / "a-file"  # a folder under a file cannot be created
     blocked.write_text("")
     assert _python(COMPILE, blocked) == "None"  # the default folder unusable: the cache stays off
-    chosen = f"import dynelastica as d; d.DynelasticaError; {COMPILE.split('; ', 1)[1]}"
     with pytest.raises(AssertionError, match="cannot be created or written"):
-        _python(chosen, tmp_path / "on", DYNELASTICA_CACHE=str(blocked / "cache"))
+        _python(COMPILE, tmp_path / "on", DYNELASTICA_CACHE=str(blocked / "cache"))
     scene = tmp_path / "tp.toml"
     scene.write_text(SCENE.replace("points = 10", "points = 2"))
     run = ["-m", "dynelastica", "run", str(scene), "-o", str(tmp_path / "tp.h5"), "--no-plot", "--no-cache"]

@@ -66,13 +66,16 @@ def lowest_frequency(system: MechanicalSystem) -> float:
     return float(omega.min())
 
 
+def implicit_step(system: MechanicalSystem) -> float:
+    """The implicit solver's default step, ``IMPLICIT_STEPS_FRACTION`` of the mode-1 period, ps."""
+    return IMPLICIT_STEPS_FRACTION * 2 * np.pi / lowest_frequency(system)
+
+
 def default_step(solver: diffrax.AbstractSolver, system: MechanicalSystem) -> float:
     """The default ``dt`` (ps) of ``solver`` on ``system``: the implicit solver is accuracy-limited,
     ``IMPLICIT_STEPS_FRACTION`` of the mode-1 period; the explicit ones are stability-limited, half
     the Verlet limit 2/ω_max (the first step of an adaptive solver)."""
-    if isinstance(solver, ImplicitMidpoint):
-        return IMPLICIT_STEPS_FRACTION * 2 * np.pi / lowest_frequency(system)
-    return stable_step(system)
+    return implicit_step(system) if isinstance(solver, ImplicitMidpoint) else stable_step(system)
 
 
 #: ``solver = "auto"``: a load path that spans at least this many mode-1 periods is followed
@@ -102,9 +105,8 @@ def choose_solver(system: MechanicalSystem, duration: float, *, load_path: bool)
     discrete-gradient solver, whose step is set by accuracy, not by the fastest axial wave. A free
     vibration, a ring-down or a short or fast run stays on Verlet; both carry a phase state.
     """
-    period = 2 * np.pi / lowest_frequency(system)
-    verlet_dt, implicit_dt = stable_step(system), IMPLICIT_STEPS_FRACTION * period
-    periods = duration / period
+    verlet_dt, implicit_dt = stable_step(system), implicit_step(system)
+    periods = duration / (implicit_dt / IMPLICIT_STEPS_FRACTION)  # in mode-1 periods
     verlet_steps, implicit_steps = int(np.ceil(duration / verlet_dt)), int(np.ceil(duration / implicit_dt))
     steps = f"Verlet {verlet_steps} steps of {verlet_dt:.4g} ps, implicit {implicit_steps} of {implicit_dt:.4g} ps"
     if not load_path:

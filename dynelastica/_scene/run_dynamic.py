@@ -14,7 +14,7 @@ from .._dynamics.build import law_kinetics
 from .._dynamics.initial import mode_state, static_equilibrium, transverse_modes
 from .._dynamics.problems import PathReader
 from .._dynamics.simulate import MAX_STEPS, Trajectory, initial_state, simulate
-from .._dynamics.solvers import AUTO, choose_solver, default_step, solver_from_name
+from .._dynamics.solvers import AUTO, choose_solver, default_step, implicit_step, solver_from_name
 from .._dynamics.system import MechanicalSystem, State
 from .._errors import DynelasticaError
 from .._loads.loads import DistributedForce
@@ -143,8 +143,10 @@ def _check_step_count(system: MechanicalSystem, spec, name: str, dt: float) -> N
     if steps <= limit:
         return
     if name == "verlet":
-        other = choose_solver(system, spec.duration, load_path=True)
-        hint = f'solver = "implicit" would take ~{int(np.ceil(spec.duration / other.dt))} steps of {other.dt:.4g} ps'
+        other = implicit_step(system)
+        hint = (
+            f'solver = "implicit" would take ~{int(np.ceil(spec.duration / other))} steps of {other:.4g} ps'
+        )
     else:
         hint = "a larger dynamics.dt, a shorter duration or a larger dynamics.max_steps"
     raise DynelasticaError(
