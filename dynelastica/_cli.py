@@ -41,17 +41,20 @@ def _run(args) -> int:
             set_compilation_cache(None)
         else:  # read when JAX starts, before its first compilation
             os.environ[CACHE_ENV] = "off"
-    from . import load_scene, parse_scene, save, solve_scene
+    from . import parse_scene, save, solve_scene
     from ._io import check_output_path
     from ._report import summary
+    from ._scene.study import Study, load_scene_or_study
 
     if args.scene is None:
         scene = parse_scene(_default_scene_text(), source=f"default scene ({DEFAULT_SCENE})")
         stem = "default"
     else:
-        scene = load_scene(args.scene)
+        scene = load_scene_or_study(args.scene)
         stem = pathlib.Path(args.scene).stem
     out = check_output_path(args.output if args.output else pathlib.Path("out") / f"{stem}.h5")
+    if isinstance(scene, Study):
+        return _run_study(scene, out, args)
     start = time.perf_counter()
     result = solve_scene(scene)
     elapsed = time.perf_counter() - start
@@ -68,6 +71,34 @@ def _run(args) -> int:
     if result.status != "complete":
         print(f"error: {result.status.value}: {result.message} (what was computed is saved)", file=sys.stderr)
     return result.status.exit_code
+
+
+def _run_study(study, out: pathlib.Path, args) -> int:
+    from . import solve_study
+    from ._report import summary
+
+    start = time.perf_counter()
+    run = solve_study(
+        study,
+        out,
+        devices=args.devices,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        resume=not args.restart,
+    )
+    elapsed = time.perf_counter() - start
+    for line in summary(run):
+        print(line)
+    print(f"solved in {elapsed:.2f} s (including compilation)")
+    print(f"wrote {out}")
+    if study.lanes[0].figures and not args.no_plot:
+        from ._plot import save_figures
+
+        for png in save_figures(out):
+            print(f"wrote {png}")
+    if run.status != "complete":
+        print(f"error: {run.status.value}: {run.message} (what was computed is saved)", file=sys.stderr)
+    return run.status.exit_code
 
 
 def _plot(args) -> int:
@@ -92,6 +123,20 @@ def parser() -> argparse.ArgumentParser:
         "--no-cache",
         action="store_true",
         help=f"do not use the persistent compilation cache (also: {CACHE_ENV}=off)",
+    )
+    study = run.add_argument_group("studies (a scene whose [study] table has axes)")
+    study.add_argument(
+        "--devices", type=int, help="local JAX devices to split the vmapped batches over (default: all)"
+    )
+    study.add_argument(
+        "--scheduler",
+        help="run the lanes on Dask: 'local' (a LocalCluster) or a scheduler address (default: in-process)",
+    )
+    study.add_argument(
+        "--workers", type=int, help="workers of --scheduler local (default: [study] workers, 2)"
+    )
+    study.add_argument(
+        "--restart", action="store_true", help="run every lane again (default: resume from the results file)"
     )
     plot = sub.add_parser("plot", help="write the figures of a results file as PNG")
     plot.add_argument("results", help="results HDF5 file")

@@ -295,41 +295,54 @@ def check_output_path(filename: str | os.PathLike) -> pathlib.Path:
     return filename
 
 
-def save(result: StaticResult | StudyResult, filename: str | os.PathLike) -> pathlib.Path:
-    """Write ``result`` to ``filename`` (HDF5, docs/results.md); parent folders are created.
+def save(result, filename: str | os.PathLike) -> pathlib.Path:
+    """Write ``result`` (any result of :func:`dynelastica.solve_scene`) to ``filename`` (HDF5,
+    docs/results.md); parent folders are created. :func:`dynelastica.save` also writes studies
+    (``_save.py``).
 
     The file is written to a temporary name beside it and moved into place, so a reader never sees
     half a file, and nothing is left behind if writing fails (or is interrupted).
     """
+    return write_atomically(filename, lambda f: write_result(f, result))
+
+
+def write_atomically(filename: str | os.PathLike, fill) -> pathlib.Path:
+    """A results file at ``filename``: the root attributes every file has (version, provenance,
+    units), then ``fill(file)``; written to ``<filename>.partial`` and moved into place."""
     filename = check_output_path(filename)
     tmp = filename.with_name(filename.name + ".partial")
     try:
-        _write(result, tmp)
+        _write(fill, tmp)
         os.replace(tmp, filename)
     finally:
         tmp.unlink(missing_ok=True)
     return filename
 
 
-def _write(result, tmp: pathlib.Path) -> None:
-    scene = result.scene
+def _write(fill, tmp: pathlib.Path) -> None:
     with h5py.File(tmp, "w") as f:
-        f.attrs["scene"] = scene.text
         f.attrs["version"] = __version__
         f.attrs.update(provenance(__version__))
         f.attrs["units"] = UNITS
-        f.attrs["problem"] = scene.problem
-        f.attrs["law"] = scene.law
-        f.attrs["mode"] = scene.mode
-        f.attrs["status"] = str(result.status.value)
-        f.attrs["status_message"] = result.message
-        if scene.tube is not None:
-            f.attrs["tube"] = scene.tube.name
-        if isinstance(result, DynamicResult):
-            _write_dynamic(f, result)
-        elif isinstance(result, ResonanceResult):
-            _write_resonance(f, result)
-        elif isinstance(result, StudyResult):
-            _write_size_effect(f, result)
-        else:
-            _write_static(f, result)
+        fill(f)
+
+
+def write_result(f: h5py.Group, result) -> None:
+    """One scene's result in ``f`` (the file's root, or a study lane's group)."""
+    scene = result.scene
+    f.attrs["scene"] = scene.text
+    f.attrs["problem"] = scene.problem
+    f.attrs["law"] = scene.law
+    f.attrs["mode"] = scene.mode
+    f.attrs["status"] = str(result.status.value)
+    f.attrs["status_message"] = result.message
+    if scene.tube is not None:
+        f.attrs["tube"] = scene.tube.name
+    if isinstance(result, DynamicResult):
+        _write_dynamic(f, result)
+    elif isinstance(result, ResonanceResult):
+        _write_resonance(f, result)
+    elif isinstance(result, StudyResult):
+        _write_size_effect(f, result)
+    else:
+        _write_static(f, result)

@@ -22,9 +22,12 @@ from ._resonance.sweep_record import Sweep
 from ._results.dynamic import DynamicResult
 from ._results.resonance import ResonanceResult
 from ._results.static import StaticResult, StudyResult
+from ._results.study import StudyRun
+from ._save import lane_name
 from ._scene.parse import parse_scene
 from ._scene.registry import dynamic_problem, is_study
 from ._scene.schema import Scene
+from ._scene.study import parse_study
 from ._static.base import PathSolution, Shapes
 from ._static.size_effect import SizeEffectEntry
 from ._status import Status
@@ -291,10 +294,40 @@ def _read(f: h5py.File, path: pathlib.Path) -> Result:
         raise DynelasticaError(f"{incompatible}: {error}") from error
 
 
+def _study_run(f: h5py.File, path: pathlib.Path) -> StudyRun:
+    """A study's file: its scene parsed as a study, the per-lane statuses and messages of ``/study``,
+    and each ``/lanes/<lane>`` group read as a single scene's file."""
+    version = _text(f.attrs.get("version", "unknown"))
+    try:
+        study = parse_study(_text(f.attrs["scene"]), source=str(path))
+    except DynelasticaError as error:
+        raise DynelasticaError(
+            f"{path}: its study does not parse in this version (written by dynelastica {version}): {error}"
+        ) from error
+    g = f["study"]
+    statuses = [None if s == "pending" else Status(s) for s in (_text(v) for v in g["status"][()])]
+    messages = [_text(v) for v in g["message"][()]]
+    if len(statuses) != len(study):
+        raise DynelasticaError(f"{path}: /study/status has {len(statuses)} lanes, its study {len(study)}")
+    results = []
+    for k, status in enumerate(statuses):
+        group = f.get(f"lanes/{lane_name(k)}")
+        required, _ = _reader(study.lanes[k])
+        if status is None or group is None or required not in group:
+            results.append(None)  # pending, or a lane that raised before it had a result
+        else:
+            results.append(_read(group, path))
+    status, message = Status(_text(f.attrs["status"])), _text(f.attrs.get("status_message", ""))
+    wall = float(f.attrs.get("wall_time", _NAN))
+    return StudyRun(study, tuple(results), tuple(statuses), tuple(messages), wall, status, message)
+
+
 def load(path: str | os.PathLike) -> Result:
     """Read a results file written by :func:`dynelastica.save` (or ``dynelastica run``) back into its
     result: a :class:`StaticResult`, :class:`StudyResult`, :class:`DynamicResult` or
-    :class:`ResonanceResult` (as :func:`dynelastica.solve_scene` chose it from the scene).
+    :class:`ResonanceResult` (as :func:`dynelastica.solve_scene` chose it from the scene); a study's
+    file, into a :class:`StudyRun` whose lanes are read as such files (a lane not run, or one that
+    raised, is None).
 
     Restored: the scene (its TOML text, the root attribute ``scene``, parsed again), ``status`` (a
     :class:`Status`) and ``message``, and every dataset of the file as a numpy array in the field the
@@ -333,6 +366,8 @@ def load(path: str | os.PathLike) -> Result:
         raise DynelasticaError(f"{path} is not an HDF5 file (not a dynelastica results file)")
     try:
         with h5py.File(path, "r") as f:
+            if _text(f.attrs.get("kind", "")) == "study":
+                return _study_run(f, path)
             return _read(f, path)
     except OSError as error:
         raise DynelasticaError(f"cannot read the results file {path}: {error}") from error

@@ -10,6 +10,7 @@ from ._resonance.sweep_record import peak
 from ._results.dynamic import DynamicResult
 from ._results.resonance import ResonanceResult
 from ._results.static import StaticResult, StudyResult
+from ._results.study import StudyRun
 from ._status import Status
 
 MHZ = 1e6 / (2 * np.pi)  # rad/ps → MHz
@@ -133,9 +134,60 @@ _SUMMARIES = (
 )
 
 
+def _headline(result) -> str:
+    """One lane's key numbers, on one line."""
+    if result is None:
+        return ""
+    if isinstance(result, ResonanceResult) and result.amplitude.size:
+        requested = result.scene.dynamic.resonance.amplitudes
+        return "; ".join(
+            f"{a:.3g} nm: {w * MHZ:.4f} MHz, B_eff/B {r:.5f}" if np.isfinite(w) else f"{q:g} nm: not found"
+            for q, a, w, r in zip(
+                requested, result.amplitude, result.angular_frequency, result.stiffness_ratio, strict=True
+            )
+        )
+    lines = summary(result)
+    return lines[1] if len(lines) > 1 and not lines[1].startswith("status:") else ""
+
+
+def _study_run(run: StudyRun) -> list[str]:
+    study = run.study
+    axes = " × ".join(f"{a.key} ({len(a.values)})" for a in study.axes)
+    lines = [
+        (f"study {study.title!r}: " if study.title else "study: ")
+        + f"{len(study)} lanes over {axes}, {study.combine}; {run.wall_time:.1f} s",
+    ]
+    widths = [max(len(key), *(len(_cell(c[key])) for c in study.coordinates)) for key in study.keys]
+    lines.append(
+        f"{'lane':>5}  "
+        + "  ".join(f"{k:>{w}}" for k, w in zip(study.keys, widths, strict=True))
+        + "  status"
+    )
+    for k, (status, result) in enumerate(zip(run.statuses, run.results, strict=True)):
+        cells = "  ".join(
+            f"{_cell(study.coordinates[k][key]):>{w}}" for key, w in zip(study.keys, widths, strict=True)
+        )
+        state = "pending" if status is None else status.value
+        lines.append(f"{k:5d}  {cells}  {state:<11} {_headline(result)}".rstrip())
+    if run.status is not Status.COMPLETE:
+        lines.append(f"status: {run.status.value}: {run.message}")
+    return lines
+
+
+def _cell(value) -> str:
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, dict):
+        return ",".join(f"{k}={v}" for k, v in value.items())
+    return str(value)
+
+
 def summary(result) -> list[str]:
     """The lines ``dynelastica run`` prints for ``result``: what was solved, the key numbers, and the
-    status when it is not ``complete``."""
+    status when it is not ``complete``. A :class:`StudyRun`: one row per lane (its coordinates,
+    status and key numbers)."""
+    if isinstance(result, StudyRun):
+        return _study_run(result)
     scene = result.scene
     lines = [
         f"problem {scene.problem}, law {scene.law}, mode {scene.mode}"

@@ -25,6 +25,7 @@ from ._resonance.reference import euler_bernoulli_frequency as euler_bernoulli_f
 from ._resonance.reference import rippling_amplitude as rippling_amplitude
 from ._resonance.ringdown import ResonanceCurve as ResonanceCurve
 from ._resonance.ringdown import ring_down_curve as ring_down_curve
+from ._resonance.ringdown import ring_down_lanes as ring_down_lanes
 from ._resonance.ringdown import ring_down_tubes as ring_down_tubes
 from ._resonance.shooting import shooting_problem as shooting_problem
 from ._resonance.signal import METHODS as RING_DOWN_METHODS  # noqa: F401  (public name)

@@ -1,5 +1,5 @@
 """The documentation runs: every ```python block of README.md and docs/*.md, and every complete scene
-(a ```toml block with a top-level ``problem`` key).
+(a ```toml block with a top-level ``problem`` key; a study scene is parsed as a study).
 
 The blocks of one file run in order in one namespace (like a notebook), in a temporary working
 directory, so each file is one test.
@@ -15,11 +15,13 @@ from __future__ import annotations
 import pathlib
 import re
 import shutil
+import tomllib
 
 import pytest
 
 import dynelastica as d
 import kinetics
+from dynelastica._scene.parse import is_lane_study
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FILES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
@@ -79,4 +81,8 @@ def test_toml_scenes_parse(file):
     if not scenes:
         pytest.skip(f"{file.name} has no complete scene")
     for start, text in scenes:
-        d.parse_scene(text, source=f"{file.name}:{start}")
+        source = f"{file.name}:{start}"
+        if is_lane_study(tomllib.loads(text)):  # a study scene (docs/scenes.md, "Studies")
+            d.parse_study(text, source=source)
+        else:
+            d.parse_scene(text, source=source)

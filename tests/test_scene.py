@@ -5,6 +5,7 @@ import pathlib
 import pytest
 
 import dynelastica as d
+from dynelastica._scene.study import load_scene_or_study
 
 RUNS = pathlib.Path(__file__).parent.parent / "runs"
 
@@ -23,8 +24,16 @@ points = 10
 
 @pytest.mark.parametrize("scene", sorted(RUNS.glob("*.toml")), ids=lambda p: p.stem)
 def test_runs_scenes_parse(scene):
-    s = d.load_scene(scene)
-    assert s.problem in ("uniform-moment", "cantilever", "three-point", "tip-load", "forest", "size-effect")
+    s = load_scene_or_study(scene)  # as `dynelastica run` reads it: a study scene as a study
+    for lane in s.lanes if isinstance(s, d.Study) else [s]:
+        assert lane.problem in (
+            "uniform-moment",
+            "cantilever",
+            "three-point",
+            "tip-load",
+            "forest",
+            "size-effect",
+        )
 
 
 def test_base_scene():

@@ -12,7 +12,8 @@ Figures, keyed by name (the PNG files are ``<stem>_<name>.png``):
 
 - ``force_deflection``, ``rippled_length``, ``shape``, ``size_effect``: load paths (``static``);
 - ``time_series``, ``energy``: tip motion and the energy audit of a dynamic run (``dynamic``);
-- ``backbone``, ``bias``, ``sweep``: resonance scenes (``resonance``).
+- ``backbone``, ``bias``, ``sweep``: resonance scenes (``resonance``);
+- ``study``: a study's file, B_eff/B against amplitude over its resonance lanes (``study``).
 
 matplotlib is imported only when drawing, and pyplot never: the figures are created directly, so no
 backend is chosen here (a notebook keeps its own) and nothing is kept alive by a figure manager.
@@ -29,7 +30,7 @@ from typing import TYPE_CHECKING
 import h5py
 
 from .._errors import DynelasticaError
-from . import dynamic, resonance, static
+from . import dynamic, resonance, static, study
 from .reader import REQUIRED_ATTRS, Results, is_results_file, read
 
 if TYPE_CHECKING:
@@ -55,7 +56,9 @@ _FIGURES: dict[str, Callable[[Results], Figure | None]] = {
 Source = str | os.PathLike | h5py.File
 
 
-def _read_open(f: h5py.File, name: str) -> Results:
+def _read_open(f: h5py.File, name: str) -> Results | study.StudyData:
+    if study.is_study_file(f):
+        return study.read_study(f, pathlib.Path(name).stem)
     if not is_results_file(f):
         missing = ", ".join(repr(a) for a in REQUIRED_ATTRS if a not in f.attrs)
         raise DynelasticaError(
@@ -87,13 +90,18 @@ def _opened(source: Source) -> Iterator[tuple[h5py.File, pathlib.Path]]:
         yield f, path
 
 
-def _load(source: Source) -> tuple[Results, pathlib.Path]:
+def _load(source: Source) -> tuple[Results | study.StudyData, pathlib.Path]:
     """The figure data of ``source`` and the path of its file."""
     with _opened(source) as (f, path):
         return _read_open(f, str(path)), path
 
 
-def _draw(results: Results) -> Iterator[tuple[str, Figure]]:
+def _draw(results: Results | study.StudyData) -> Iterator[tuple[str, Figure]]:
+    if isinstance(results, study.StudyData):
+        fig = study.stiffness(results)
+        if fig is not None:
+            yield "study", fig
+        return
     for name, make in _FIGURES.items():
         fig = make(results)
         if fig is not None:
@@ -110,8 +118,8 @@ def figures(source: Source) -> dict[str, Figure]:
     Returns:
         ``{name: matplotlib.figure.Figure}`` for each figure the file has data for, in a fixed order
         (``force_deflection``, ``rippled_length``, ``shape``, ``size_effect``, ``time_series``,
-        ``energy``, ``backbone``, ``bias``, ``sweep``); the names are the PNG suffixes of
-        ``save_figures``.
+        ``energy``, ``backbone``, ``bias``, ``sweep``; a study's file: ``study``); the names are the
+        PNG suffixes of ``save_figures``.
 
     Raises:
         DynelasticaError: ``source`` is neither a path nor an open h5py.File, or the file is not a

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Sequence
 
 import diffrax
 import equinox as eqx
@@ -144,17 +145,64 @@ def ring_down_tubes(systems, amplitudes, *, periods: float = 8.0, cycles: int = 
     law), all systems × amplitudes in one vmapped run, each beam with its own stable step and run
     length (``periods`` of its own mode 1). Returns one curve per system."""
     amplitudes = np.asarray(amplitudes, dtype=float)
+    return ring_down_lanes(systems, [amplitudes] * len(systems), periods=periods, cycles=cycles)
+
+
+def ring_down_lanes(
+    systems,
+    amplitudes,
+    *,
+    periods: float = 8.0,
+    cycles: int | Sequence[int] = 2,
+    devices: int = 1,
+    rows: int | None = None,
+) -> list[ResonanceCurve]:
+    """:func:`ring_down_tubes` with amplitudes (and analysed ``cycles``) of their own per system
+    (``amplitudes[k]`` for ``systems[k]``): every (system, amplitude) run is one row of a single vmapped Verlet batch, each
+    with its system's stable step and ``periods`` of its own mode 1. Returns one curve per system.
+
+    ``devices`` > 1 splits the rows over that many local JAX devices (``jax.shard_map``: each
+    device runs its share as its own vmapped loop, with no communication; the batch is padded to a
+    multiple of ``devices`` with copies of its last row). The rows' numbers do not depend on it
+    (bitwise, measured on 2 host CPU devices). ``rows``: pad the batch to at least this many rows,
+    so that batches of different sizes share one compilation (the batch size is a shape); every
+    device gets at least 2 rows, so that no row runs in a batch of one.
+
+    A vmapped fixed-step loop runs every row for the batch's largest step count: batch systems of
+    similar stable steps and periods (docs/benchmarks.md, "Resonance batches").
+    """
+    if len(systems) != len(amplitudes):
+        raise DynelasticaError(
+            f"ring_down_lanes: {len(systems)} systems but {len(amplitudes)} amplitude lists"
+        )
+    available = len(jax.devices())
+    if isinstance(devices, bool) or not isinstance(devices, int) or not 1 <= devices <= available:
+        raise DynelasticaError(
+            f"devices must be an integer in [1, {available}] (the local JAX devices); got {devices!r}"
+        )
     start = time.perf_counter()
     omegas = [float(transverse_modes(s.beam)[0][0]) for s in systems]
-    dts = [stable_step(s) for s in systems]
     saves = int(np.ceil(periods * SAMPLES_PER_PERIOD)) + 1
-    stacked, states, durations, steps = [], [], [], []
-    for system, omega1, dt in zip(systems, omegas, dts, strict=True):
-        for a in amplitudes:
+    stacked, states, durations, steps, counts = [], [], [], [], []
+    for system, omega1, amps in zip(systems, omegas, amplitudes, strict=True):
+        amps = np.atleast_1d(np.asarray(amps, dtype=float))
+        dt = stable_step(system)
+        counts.append(amps.size)
+        for a in amps:
             stacked.append(system)
             states.append(initial_state(system, mode_state(system.beam, 1, float(a))))
             durations.append(periods * 2 * np.pi / omega1)
             steps.append(dt)
+    used = len(stacked)
+    # at least 2 rows per device: XLA compiles a batch of one row differently, and its numbers then
+    # differ from the same row's in any larger batch in the last bits (measured; batches of 2, 3, 4,
+    # 5, 8 rows agree bitwise), so a study's numbers would depend on how its lanes were split
+    pad = max(used, rows or 0, 2 * devices) - used
+    pad += -(used + pad) % devices
+    stacked += stacked[-1:] * pad
+    states += states[-1:] * pad
+    durations += durations[-1:] * pad
+    steps += steps[-1:] * pad
 
     def stack(*leaves):
         return jnp.stack(leaves)
@@ -162,16 +210,37 @@ def ring_down_tubes(systems, amplitudes, *, periods: float = 8.0, cycles: int = 
     params, static = eqx.partition(stacked, eqx.is_array)
     batch_system = eqx.combine(jax.tree_util.tree_map(stack, *params), static[0])
     batch_states = jax.tree_util.tree_map(stack, *states)
-    t, tips = _batched_runs(
-        batch_system, batch_states, jnp.asarray(durations), jnp.asarray(steps), saves, True
-    )
-    t, tips = np.asarray(t), np.asarray(tips)
+    args = (batch_system, batch_states, jnp.asarray(durations), jnp.asarray(steps), saves)
+    if devices == 1:
+        t, tips = _batched_runs(*args, True)
+    else:
+        t, tips = _sharded_runs(*args, devices)
+    t, tips = np.asarray(t)[:used], np.asarray(tips)[:used]
     wall = time.perf_counter() - start
-    curves, n = [], amplitudes.size
-    for k, (system, omega1) in enumerate(zip(systems, omegas, strict=True)):
-        rows = slice(k * n, (k + 1) * n)
-        curves.append(_curves_of(t[rows], tips[rows], omega1, system.kinetics is not None, cycles, wall))
+    cycles = [cycles] * len(systems) if isinstance(cycles, int) else list(cycles)
+    curves, first = [], 0
+    for system, omega1, n, c in zip(systems, omegas, counts, cycles, strict=True):
+        take = slice(first, first + n)
+        curves.append(_curves_of(t[take], tips[take], omega1, system.kinetics is not None, c, wall))
+        first += n
     return curves
+
+
+@compiled
+def _sharded_runs(system, states, durations, dts, saves: int, devices: int):
+    """:func:`_batched_runs` (batched systems) with the rows split over the first ``devices`` local
+    devices: each runs its rows as its own vmapped loop (``shard_map``, no collectives)."""
+    mesh = jax.sharding.Mesh(np.asarray(jax.devices()[:devices]), ("rows",))
+    rows = jax.sharding.PartitionSpec("rows")
+    arrays, static = eqx.partition((system, states), eqx.is_array)
+    run = eqx.filter_vmap(_one_run, in_axes=(0, 0, 0, 0, None))
+
+    def local(arrays, durations, dts):
+        system, states = eqx.combine(arrays, static)
+        return run(system, states, durations, dts, saves)
+
+    sharded = jax.shard_map(local, mesh=mesh, in_specs=(rows, rows, rows), out_specs=rows, check_vma=False)
+    return sharded(arrays, durations, dts)
 
 
 def _curves_of(times, tips, omega1, dissipative, cycles, wall) -> ResonanceCurve:

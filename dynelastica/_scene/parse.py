@@ -55,7 +55,18 @@ _TOP_KEYS = {
 _DYNAMIC_TABLES = ("discretisation", "dynamics", "initial", "modal", "distributed_load", "resonance", "drive")
 _TUBE_KEYS = {"preset", "walls", "b", "B", "Ys", "Cbar", "a"}
 _OUTPUT_KEYS = {"harmonic_reference", "shapes", "figures"}
-_STUDY_KEYS = {"tubes", "span_ratio", "max_deflection_ratio", "points"}
+#: the size-effect problem's own ``[study]`` parameters; any other key of ``[study]`` is a study axis
+SIZE_EFFECT_KEYS = ("tubes", "span_ratio", "max_deflection_ratio", "points")
+
+
+def is_lane_study(data: Mapping[str, Any]) -> bool:
+    """Whether a scene's tables make it a study over lanes (docs/scenes.md, "Studies"): its
+    ``[study]`` holds more than a size-effect scene's own parameters."""
+    table = data.get("study")
+    if not isinstance(table, Mapping):
+        return False
+    own = SIZE_EFFECT_KEYS if is_study(str(data.get("problem"))) else ()
+    return any(key not in own for key in table)
 
 
 def parse_tube(table: dict) -> Tube:
@@ -90,10 +101,21 @@ def parse_tube(table: dict) -> Tube:
         raise SceneError(str(error)) from None
 
 
+def _not_a_study(data: Mapping, source: str) -> None:
+    if is_lane_study(data):
+        raise SceneError(
+            f"{source} is a study (its [study] table has axes): read it with parse_study or load_study "
+            "and run it with solve_study, or run the file with `dynelastica run`"
+        )
+
+
 def parse_scene(scene: str | Mapping[str, Any], *, source: str = "<scene>") -> Scene:
     """Validate a scene given as TOML text or as a dict of its tables (the same keys and values as the
     file). Raises :class:`SceneError` naming the offending field; a dict is stored as TOML text."""
+    if isinstance(scene, Mapping):  # before it is written as TOML, which has no nested tables
+        _not_a_study(scene, source)
     text, data = _scene_data(scene, source)
+    _not_a_study(data, source)
     _unknown(data, _TOP_KEYS, source)
     problem = data.get("problem")
     if problem not in problem_names():
@@ -262,7 +284,7 @@ def _parse_path(table: dict, problem: str) -> LoadPath:
 
 
 def _parse_study(table: dict) -> SizeEffectStudy:
-    _unknown(table, _STUDY_KEYS, "[study]")
+    _unknown(table, SIZE_EFFECT_KEYS, "[study]")
     names = table.get("tubes", ["10-walled", "20-walled", "40-walled"])
     if not isinstance(names, list) or not names:
         raise SceneError(f"study.tubes must be a non-empty list of presets; got {names!r}")
@@ -279,6 +301,11 @@ def _parse_study(table: dict) -> SizeEffectStudy:
 
 def load_scene(path: str | pathlib.Path) -> Scene:
     """Read and validate a scene file."""
+    return parse_scene(read_text(path), source=str(path))
+
+
+def read_text(path: str | pathlib.Path) -> str:
+    """A scene file's text; a :class:`SceneError` naming the file if it cannot be read as UTF-8."""
     path = pathlib.Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -288,7 +315,7 @@ def load_scene(path: str | pathlib.Path) -> Scene:
         raise SceneError(
             f"scene file {path} is not UTF-8 text (byte {error.start}): save it as UTF-8"
         ) from None
-    return parse_scene(text, source=str(path))
+    return text
 
 
 __all__ = ["Scene", "parse_scene", "load_scene", "parse_tube"]

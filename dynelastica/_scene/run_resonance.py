@@ -27,24 +27,44 @@ from .schema import Scene
 SHOOTING_REFINEMENTS = 5
 
 
-def _frequencies(system, spec, amplitudes, harmonic: Backbone | None, progress: bool):
+def dissipative(system) -> bool:
+    """Whether a system loses energy: a law with a phase state, or viscous damping."""
+    return system.kinetics is not None or float(system.damping) > 0
+
+
+def ring_down_only(scene: Scene, system) -> bool:
+    """Whether every value a resonance scene asks for comes from one ring-down (a fixed-step Verlet
+    batch over its amplitudes): ``method = "ring-down"``, or ``"auto"`` for a dissipative law, with
+    no harmonic reference to shoot and no ``[drive]``. Such scenes can share one vmapped batch
+    (:func:`dynelastica.solve_study`)."""
+    dyn = scene.dynamic
+    spec = dyn.resonance
+    if spec is None or dyn.drive is not None or spec.method in ("modal", "shooting"):
+        return False
+    if spec.harmonic_reference and scene.law != "harmonic":
+        return False
+    return spec.method == "ring-down" or dissipative(system)
+
+
+def _frequencies(system, spec, amplitudes, harmonic: Backbone | None, progress: bool, curve=None):
     """(amplitude, ω, ζ or None, method per point, method) of ``system`` at ``amplitudes``.
 
     ``harmonic``: the harmonic backbone at the same amplitudes, if computed. For the energetic law,
     an amplitude whose harmonic orbit keeps every Gauss-point curvature below κ_1 (= M_0/B) has the
     same orbit under the relaxed energy, which equals the harmonic energy there: it is reused exactly.
     """
-    dissipative = system.kinetics is not None or float(system.damping) > 0
+    lossy = dissipative(system)
     n = amplitudes.size
     method = spec.method
-    if method == "shooting" and dissipative:
+    if method == "shooting" and lossy:
         raise SceneError(
             "resonance.method = 'shooting' needs a conservative law (harmonic, energetic) and "
             "dynamics.damping = 0; use 'ring-down' or 'auto'"
         )
-    if method == "ring-down" or (method == "auto" and dissipative):
-        curve = ring_down_curve(system, amplitudes, periods=spec.periods, cycles=spec.cycles)
-        zeta = curve.damping_ratio if dissipative else None
+    if method == "ring-down" or (method == "auto" and lossy):
+        if curve is None:
+            curve = ring_down_curve(system, amplitudes, periods=spec.periods, cycles=spec.cycles)
+        zeta = curve.damping_ratio if lossy else None
         return curve.amplitude, curve.angular_frequency, zeta, ("ring-down",) * n, "ring-down"
     amplitude, omega = np.array(amplitudes, dtype=float), np.full(n, np.nan)
     points = ["not converged"] * n
@@ -104,7 +124,7 @@ def _modal(system, spec) -> dict:
     )
 
 
-def _amplitudes(scene: Scene, system, spec) -> dict:
+def _amplitudes(scene: Scene, system, spec, curve=None) -> dict:
     amplitudes = np.asarray(spec.amplitudes)
     progress = scene.dynamic.progress
     harmonic, messages = None, []
@@ -116,7 +136,7 @@ def _amplitudes(scene: Scene, system, spec) -> dict:
                 "harmonic reference: "
                 + _missing("periodic orbit", amplitudes, harmonic.angular_frequency, "nm")
             )
-    amplitude, omega, zeta, points, method = _frequencies(system, spec, amplitudes, harmonic, progress)
+    amplitude, omega, zeta, points, method = _frequencies(system, spec, amplitudes, harmonic, progress, curve)
     missing = _missing("frequency", amplitudes, omega, "nm (see /resonance/point_method)")
     messages = ([missing] if missing else []) + messages
     return dict(
@@ -146,12 +166,15 @@ def _sweep(system, y0, dyn):
     )
 
 
-def run_resonance(scene: Scene) -> ResonanceResult:
+def run_resonance(scene: Scene, *, ring_down=None, built=None) -> ResonanceResult:
     """Run the ``[resonance]`` (and ``[drive]``) tables of a dynamic cantilever scene. A requested point
-    without a value (NaN) makes the status ``incomplete`` and the message names it."""
+    without a value (NaN) makes the status ``incomplete`` and the message names it.
+
+    ``ring_down``: the scene's ring-down curve, already computed (a study's vmapped batch, for a
+    scene where :func:`ring_down_only` holds); ``built``: its ``build(scene)``, already made."""
     start = time.perf_counter()
     spec, dyn = scene.dynamic.resonance, scene.dynamic
-    system, y0, _ = build(scene)
+    system, y0, _ = build(scene) if built is None else built
     parts = dict(
         amplitude=np.zeros(0),
         angular_frequency=np.zeros(0),
@@ -165,7 +188,9 @@ def run_resonance(scene: Scene) -> ResonanceResult:
     )
     messages = []
     if spec is not None:
-        parts.update(_modal(system, spec) if spec.method == "modal" else _amplitudes(scene, system, spec))
+        parts.update(
+            _modal(system, spec) if spec.method == "modal" else _amplitudes(scene, system, spec, ring_down)
+        )
         messages.append(parts.pop("message"))
     sweep = _sweep(system, y0, dyn) if dyn.drive is not None else None
     status = Status.INCOMPLETE if any(messages) else Status.COMPLETE
@@ -185,7 +210,7 @@ def run_resonance(scene: Scene) -> ResonanceResult:
         bias_angular_frequency=parts["bias_angular_frequency"],
         bias_deflection=parts["bias_deflection"],
         sweep=sweep,
-        wall_time=time.perf_counter() - start,
+        wall_time=time.perf_counter() - start + (0.0 if ring_down is None else ring_down.wall_time),
         status=status,
         message="; ".join(m for m in messages if m),
     )
