@@ -146,8 +146,9 @@ def _headline(result) -> str:
                 requested, result.amplitude, result.angular_frequency, result.stiffness_ratio, strict=True
             )
         )
-    lines = summary(result)
-    return lines[1] if len(lines) > 1 and not lines[1].startswith("status:") else ""
+    lines = [line for line in summary(result)[1:] if not line.startswith("status:")]
+    path = [line for line in lines if line.startswith("path:")]  # a dynamic path: its rate → 0 error
+    return (path or lines or [""])[0]
 
 
 def _study_run(run: StudyRun) -> list[str]:

@@ -30,15 +30,30 @@ def save(result, filename: str | os.PathLike) -> pathlib.Path:
     return _save_result(result, filename)
 
 
-#: units of the study axes over scene keys (docs/scenes.md); any other key is written as "1" with a
-#: description naming the key (its unit is the scene's, docs/scenes.md)
+#: units of the study axes over scene keys (docs/scenes.md); a key not listed is dimensionless or
+#: law-specific (kinetics, drive), and its dataset says so in its description
 _AXIS_UNITS = {
-    "geometry": "nm",
+    "geometry.length": "nm",
+    "geometry.load_at": "nm",
+    "geometry.apex_offset": "nm",
+    "geometry.load_angle": "degree",
+    "geometry.half_angle": "degree",
+    "geometry.rotation": "degree",
+    "geometry.density": "um-2",
     "tube.b": "nm",
+    "tube.B": "aJ nm",
+    "tube.Ys": "aJ/nm2",
+    "tube.Cbar": "aJ/nm",
     "resonance.amplitudes": "nm",
+    "resonance.periods": "1",
+    "resonance.biases": "nN/nm",
     "dynamics.duration": "ps",
     "dynamics.dt": "ps",
     "dynamics.damping": "1/ps",
+    "initial.tip_amplitude": "nm",
+    "drive.force_amplitude": "nN/nm",
+    "drive.frequency_range": "rad/ps",
+    "drive.duration": "ps",
 }
 
 
@@ -75,8 +90,11 @@ def _write_study(f: h5py.File, run: StudyRun, reuse: dict[int, h5py.Group]) -> N
     lane = index(g, "lane", len(study), "lane index, in lane order (the last axis varies fastest)")
     for key in study.keys:
         values = [c[key] for c in study.coordinates]
-        units = next((u for k, u in _AXIS_UNITS.items() if key == k or key.startswith(k + ".")), "1")
-        _dataset(g, key, _coordinate(values), units, f"study axis: scene key {key}, per lane", (lane,))
+        units = _AXIS_UNITS.get(key)
+        description = f"study axis: scene key {key}, per lane" + (
+            "" if units else " (units: as the key's in docs/scenes.md; 1 if it has none)"
+        )
+        _dataset(g, key, _coordinate(values), units or "1", description, (lane,))
     statuses = ["pending" if s is None else s.value for s in run.statuses]
     _dataset(g, "status", statuses, "1", "per lane: a status, or pending (not run yet)", (lane,))
     _dataset(g, "message", list(run.messages), "1", "per lane: why it is not complete", (lane,))

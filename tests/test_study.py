@@ -9,6 +9,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import tomllib
 
 import h5py
 import numpy as np
@@ -16,10 +17,11 @@ import pytest
 
 import dynelastica as d
 from dynelastica._cli import main
+from dynelastica.resonance import ring_down_lanes
 
 #: 2 tubes × 2 lengths × 3 amplitudes, one amplitude per lane: ring-down lanes (energetic law,
-#: 4 elements, 4 mode-1 periods), below and just past rippling (lane 8: the 30-walled tube at 150 nm
-#: ripples from 9.3 nm)
+#: 4 elements, 4 mode-1 periods), below and past rippling (on this mesh the 30-walled tube at 150 nm
+#: ripples from a tip amplitude of 5.80 nm: lanes 7 and 8; the others from 10.3 nm or more)
 STUDY = """\
 title = "study test"
 mode = "dynamic"
@@ -85,6 +87,37 @@ def test_axes_expand_into_validated_lanes():
     assert {lane.tube.name for lane in tables.lanes} == {"10-walled", "40-walled"}
 
 
+def test_a_study_from_a_dict_is_the_one_its_file_stores():
+    """A dict is written as TOML and read back: the lanes (and their order) are those of the text
+    the results file keeps, though TOML groups the dict's dotted keys by table."""
+    data = tomllib.loads(STUDY)
+    data["study"] = {  # literal dotted keys: the resonance's split by the geometry's
+        "resonance.amplitudes": [2.0, 6.0],
+        "geometry.length": [150.0, 200.0],
+        "resonance.periods": [4.0, 5.0],
+    }
+    study = d.parse_study(data)
+    assert study.keys == ("resonance.amplitudes", "resonance.periods", "geometry.length")
+    again = d.parse_study(study.text)
+    assert [lane.text for lane in again.lanes] == [lane.text for lane in study.lanes]
+    assert again.coordinates == study.coordinates and len(study) == 8
+    with pytest.raises(d.SceneError, match=r"study.resonance.amplitudes: a scene value must be a number"):
+        d.parse_study({**data, "study": {"resonance": {"amplitudes": [np.array([1.0])]}}})
+
+
+def test_ranges_give_integers_or_geometric_values():
+    study = d.parse_study(
+        STUDY.replace(
+            "geometry.length = [150.0, 200.0]", "discretisation.elements = {start = 2, stop = 6, num = 3}"
+        ).replace(
+            "resonance.amplitudes = [2.0, 6.0, 10.0]",
+            'resonance.amplitudes = {start = 1.0, stop = 100.0, num = 3, spacing = "log"}',
+        )
+    )
+    assert [lane.dynamic.elements for lane in study.lanes[:9:3]] == [2, 4, 6]
+    np.testing.assert_allclose([c["resonance.amplitudes"] for c in study.coordinates[:3]], [1.0, 10.0, 100.0])
+
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [
@@ -103,6 +136,15 @@ def test_axes_expand_into_validated_lanes():
         (("geometry.length = [150.0, 200.0]", "geometry.length = 150.0"), "must be a list of values"),
         (("[study]", '[study]\ncombine = "zip"'), "zip' needs axes of one length"),
         (("geometry.length = [150.0, 200.0]", "geometry.length = {start = 1.0, stop = 2.0}"), "missing num"),
+        (
+            ("geometry.length = [150.0, 200.0]", "geometry.length = [150.0, 150.0]"),
+            "lanes 0 and 3 are the same scene",
+        ),
+        (("geometry.length = [150.0, 200.0]", '"geometry.length.x" = [1.0]'), "an axis is <table>.<key>"),
+        (
+            ("geometry.length = [150.0, 200.0]", "geometry = {start = 1.0, stop = 2.0, num = 2}"),
+            "a list of tables",
+        ),
     ],
 )
 def test_bad_studies_name_the_field(change, message):
@@ -153,9 +195,47 @@ def test_a_stopped_study_keeps_its_lanes_and_resumes(stopped_and_resumed):
     figure = d.figures(path)["study"]
     curves = [line for line in figure.axes[0].lines if line.get_label().startswith("preset=")]
     assert len(curves) == 4 and all(len(line.get_xdata()) == 3 for line in curves)
-    # the lanes: every frequency found, ω below ω_1 and the rippled lane 8 visibly softer
+    # the lanes: every frequency found; below rippling B_eff/B = 1 up to the geometric stiffening
+    # (measured at most 1.0001), past it softer, the more the deeper (measured 0.998 at 6 nm, 0.77 at 10)
     ratio = np.array([r.stiffness_ratio[0] for r in resumed.results])
-    assert np.all(np.isfinite(ratio)) and ratio[8] < 0.9 and np.all(np.abs(np.delete(ratio, 8) - 1) < 3e-3)
+    smooth = np.delete(ratio, [7, 8])
+    assert np.all(np.isfinite(ratio)) and np.all(np.abs(smooth - 1) < 5e-4)
+    assert ratio[8] < 0.9 < ratio[7] < ratio[6]
+
+
+def test_an_edited_study_keeps_its_lanes(stopped_and_resumed, tmp_path):
+    """The amplitude 10 nm dropped from the study: its 8 remaining lanes, re-indexed, are all found
+    in the file, so resuming runs nothing, and each keeps its own numbers and coordinates."""
+    study, path, *_, resumed = stopped_and_resumed
+    edited = d.parse_study(STUDY.replace("[2.0, 6.0, 10.0]", "[2.0, 6.0]"))
+    copy = tmp_path / "edited.h5"
+    copy.write_bytes(path.read_bytes())
+    ran = []
+    run = d.solve_study(edited, copy, progress=False, callback=lambda lane, status: ran.append(lane))
+    assert ran == [] and run.status == "complete" and len(run) == 8
+    back = d.load(copy)
+    old = {lane.text: r for lane, r in zip(study.lanes, resumed.results, strict=True)}
+    for lane, result in zip(edited.lanes, back.results, strict=True):
+        np.testing.assert_array_equal(result.angular_frequency, old[lane.text].angular_frequency)
+    assert list(back.coordinate("resonance.amplitudes")) == [2.0, 6.0] * 4
+
+
+def test_lanes_of_a_batch_keep_their_own_amplitudes_and_cycles():
+    """Rows of unequal lanes sliced back to their lanes: a batch of a damped tube with one amplitude
+    and one with two (and other analysed cycles) equals each run alone, bitwise (all padded to 4
+    rows: one compilation)."""
+    tubes = [d.Tube.from_preset(t) for t in ("20-walled", "30-walled")]
+    systems = [d.dynamic_beam(t, "harmonic", 150.0, 4, damping=1e-3) for t in tubes]
+    amplitudes, cycles = [[2.0], [2.0, 6.0]], [1, 2]
+    batch = ring_down_lanes(systems, amplitudes, periods=4.0, cycles=cycles, rows=4)
+    for system, a, c, curve in zip(systems, amplitudes, cycles, batch, strict=True):
+        alone = ring_down_lanes([system], [a], periods=4.0, cycles=c, rows=4)[0]
+        assert curve.amplitude.shape == (len(a),)
+        for field in ("amplitude", "angular_frequency", "damping_ratio"):
+            np.testing.assert_array_equal(getattr(curve, field), getattr(alone, field))
+    # viscous damping c = 1e-3/ps (mass-proportional): ζ₁ = c/(2ω₁) = 0.03497 (measured 0.03492, 0.03493)
+    zeta = 1e-3 / (2 * batch[1].linear_angular_frequency)
+    np.testing.assert_allclose(batch[1].damping_ratio, zeta, rtol=3e-3)
 
 
 ENGINES = textwrap.dedent(

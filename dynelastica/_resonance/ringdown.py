@@ -67,6 +67,12 @@ class ResonanceCurve:
         return self.angular_frequency / self.linear_angular_frequency
 
 
+def dissipative(system: MechanicalSystem) -> bool:
+    """Whether a system loses energy: a law with a phase state, or viscous damping. Its ring-down
+    reports the first cycles and their damping ratio; a conservative one the mean over all cycles."""
+    return system.kinetics is not None or float(system.damping) > 0
+
+
 class _TipOutput(eqx.Module):
     def __call__(self, system, t, y):
         return {}
@@ -134,7 +140,7 @@ def ring_down_curve(
         np.asarray(t)[0],
         np.asarray(tips),
         omega1,
-        system.kinetics is not None,
+        dissipative(system),
         cycles,
         time.perf_counter() - start,
     )
@@ -221,7 +227,7 @@ def ring_down_lanes(
     curves, first = [], 0
     for system, omega1, n, c in zip(systems, omegas, counts, cycles, strict=True):
         take = slice(first, first + n)
-        curves.append(_curves_of(t[take], tips[take], omega1, system.kinetics is not None, c, wall))
+        curves.append(_curves_of(t[take], tips[take], omega1, dissipative(system), c, wall))
         first += n
     return curves
 

@@ -33,16 +33,12 @@ from .toml import to_toml
 
 MODES: tuple[str, ...] = ("static", "dynamic")
 
-_TOP_KEYS = {
-    "problem",
-    "law",
-    "mode",
-    "title",
+#: the tables of a scene ([study] apart)
+SCENE_TABLES = (
     "tube",
     "geometry",
     "path",
     "output",
-    "study",
     "discretisation",
     "dynamics",
     "initial",
@@ -51,7 +47,8 @@ _TOP_KEYS = {
     "kinetics",
     "resonance",
     "drive",
-}
+)
+_TOP_KEYS = {"problem", "law", "mode", "title", "study", *SCENE_TABLES}
 _DYNAMIC_TABLES = ("discretisation", "dynamics", "initial", "modal", "distributed_load", "resonance", "drive")
 _TUBE_KEYS = {"preset", "walls", "b", "B", "Ys", "Cbar", "a"}
 _OUTPUT_KEYS = {"harmonic_reference", "shapes", "figures"}

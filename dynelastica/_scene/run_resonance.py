@@ -16,7 +16,7 @@ from .._errors import SceneError
 from .._resonance.backbone import Backbone, backbone
 from .._resonance.bias import bias_frequencies
 from .._resonance.reference import euler_bernoulli_frequency, rippling_amplitude
-from .._resonance.ringdown import ring_down_curve
+from .._resonance.ringdown import dissipative, ring_down_curve
 from .._resonance.sweep import driven_sweep
 from .._results.resonance import ResonanceResult
 from .._status import Status, worst
@@ -25,11 +25,6 @@ from .schema import Scene
 
 #: halvings of a failed continuation step allowed per amplitude (backbone's ``refinements``)
 SHOOTING_REFINEMENTS = 5
-
-
-def dissipative(system) -> bool:
-    """Whether a system loses energy: a law with a phase state, or viscous damping."""
-    return system.kinetics is not None or float(system.damping) > 0
 
 
 def ring_down_only(scene: Scene, system) -> bool:

@@ -24,28 +24,15 @@ from typing import Any
 import numpy as np
 
 from .._errors import DynelasticaError, SceneError
-from .parse import SIZE_EFFECT_KEYS, is_lane_study, parse_scene, read_text
+from .parse import SCENE_TABLES, SIZE_EFFECT_KEYS, is_lane_study, parse_scene, read_text
 from .registry import is_study
 from .schema import Scene
-from .toml import to_toml
+from .toml import _value, to_toml
 
 #: keys of ``[study]`` that set how a study runs, not lanes
 RUN_KEYS = ("combine", "batch_size", "scheduler", "workers")
 #: scene tables an axis may name; and the one top-level value
-AXIS_TABLES = (
-    "tube",
-    "geometry",
-    "path",
-    "output",
-    "discretisation",
-    "dynamics",
-    "initial",
-    "modal",
-    "distributed_load",
-    "kinetics",
-    "resonance",
-    "drive",
-)
+AXIS_TABLES = SCENE_TABLES
 AXIS_VALUES = ("law",)
 #: list-valued scene keys: a number as an axis value stands for a one-element list
 LIST_KEYS = ("resonance.amplitudes", "resonance.biases")
@@ -128,6 +115,12 @@ def _range(spec: Mapping, where: str) -> tuple[float, ...]:
         values = np.geomspace(start, stop, num)
     else:
         raise SceneError(f"{where}.spacing must be 'linear' or 'log'; got {spacing!r}")
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in (start, stop)) and np.all(
+        values == np.round(values)
+    ):
+        return tuple(
+            int(round(v)) for v in values
+        )  # e.g. discretisation.elements = {start = 4, stop = 16, num = 4}
     return tuple(float(v) for v in values)
 
 
@@ -143,7 +136,18 @@ def _axes(table: Mapping, prefix: str = "") -> list[StudyAxis]:
                 f"{where}: a study axis names a scene key: law, or a key of one of the tables "
                 f"{', '.join(AXIS_TABLES)}"
             )
-        if isinstance(value, Mapping) and not (set(value) & _RANGE_KEYS and prefix):
+        if dotted.count(".") > 1:
+            raise SceneError(f"{where}: scenes have no nested tables; an axis is <table>.<key>")
+        if isinstance(value, Mapping) and not prefix and set(value) & _RANGE_KEYS:
+            raise SceneError(
+                f"{where}: a range is for a key of a table (e.g. study.geometry.length); "
+                + (
+                    "give a list of laws"
+                    if top in AXIS_VALUES
+                    else f"for the whole [{top}], a list of tables"
+                )
+            )
+        if isinstance(value, Mapping) and not (set(value) & _RANGE_KEYS):
             if "." in dotted or top in AXIS_VALUES:
                 raise SceneError(f"{where}: scenes have no nested tables; give a list of values or a range")
             axes.extend(_axes(value, dotted + "."))
@@ -191,20 +195,16 @@ def _combinations(axes: list[StudyAxis], combine: str) -> list[tuple]:
 def parse_study(scene: str | Mapping[str, Any], *, source: str = "<study>") -> Study:
     """Validate a study scene (TOML text or a dict of its tables): its axes, and every lane as a
     scene. Raises :class:`SceneError` naming the field (and the lane, for an error in one lane)."""
-    if isinstance(scene, Mapping):
-        data = copy.deepcopy(dict(scene))
-        try:
-            text = to_toml(data)
-        except SceneError:
-            text = _nested_toml(data)
+    if isinstance(scene, Mapping):  # stored as TOML text, and read back: the lanes are the file's
+        text = _nested_toml(scene) if isinstance(scene.get("study"), Mapping) else to_toml(scene)
     elif isinstance(scene, str):
         text = scene
-        try:
-            data = tomllib.loads(scene)
-        except tomllib.TOMLDecodeError as error:
-            raise SceneError(f"{source} is not valid TOML: {error}") from None
     else:
         raise SceneError(f"a study must be TOML text (str) or a dict of tables; got {type(scene).__name__}")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise SceneError(f"{source} is not valid TOML: {error}") from None
     table = data.get("study")
     if not isinstance(table, Mapping):
         raise SceneError(f"{source}: a study needs a [study] table of axes (docs/scenes.md, 'Studies')")
@@ -253,6 +253,14 @@ def parse_study(scene: str | Mapping[str, Any], *, source: str = "<study>") -> S
         except DynelasticaError as error:
             raise SceneError(f"{source}: study lane {k} ({label}): {error}") from None
         coordinates.append(coords)
+    seen: dict[str, int] = {}
+    for k, lane in enumerate(lanes):
+        if lane.text in seen:
+            raise SceneError(
+                f"{source}: study lanes {seen[lane.text]} and {k} are the same scene "
+                f"({', '.join(f'{key}={_short(v)}' for key, v in coordinates[k].items())}): an axis repeats a value"
+            )
+        seen[lane.text] = k
     return Study(
         text=text,
         title=title,
@@ -267,24 +275,28 @@ def parse_study(scene: str | Mapping[str, Any], *, source: str = "<study>") -> S
 
 
 def _nested_toml(data: Mapping) -> str:
-    """TOML of a study dict: its ``[study]`` as dotted keys (the one table that nests)."""
+    """TOML of a study dict: its tables, then ``[study]`` with its axes as dotted keys (the one table
+    that nests). A value TOML cannot hold is a :class:`SceneError` naming its key."""
     flat = {k: v for k, v in data.items() if k != "study"}
     lines = [to_toml(flat).rstrip("\n"), "", "[study]"]
 
+    def inline(table: Mapping, where: str) -> str:
+        return "{" + ", ".join(f"{k} = {_value(v, f'{where}.{k}')}" for k, v in table.items()) + "}"
+
     def emit(table: Mapping, prefix: str) -> None:
         for key, value in table.items():
+            where = f"study.{prefix}{key}"
             if isinstance(value, Mapping) and not (set(value) & _RANGE_KEYS):
                 emit(value, f"{prefix}{key}.")
             elif isinstance(value, Mapping):
-                inner = ", ".join(f"{k} = {json.dumps(v)}" for k, v in value.items())
-                lines.append(f"{prefix}{key} = {{{inner}}}")
-            elif isinstance(value, list) and value and isinstance(value[0], Mapping):
+                lines.append(f"{prefix}{key} = {inline(value, where)}")
+            elif isinstance(value, list | tuple) and any(isinstance(v, Mapping) for v in value):
                 tables = ", ".join(
-                    "{" + ", ".join(f"{k} = {json.dumps(v)}" for k, v in t.items()) + "}" for t in value
+                    inline(t, where) if isinstance(t, Mapping) else _value(t, where) for t in value
                 )
                 lines.append(f"{prefix}{key} = [{tables}]")
             else:
-                lines.append(f"{prefix}{key} = {json.dumps(value)}")
+                lines.append(f"{prefix}{key} = {_value(value, where)}")
 
     emit(data["study"], "")
     return "\n".join(lines) + "\n"

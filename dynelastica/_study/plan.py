@@ -54,13 +54,17 @@ def plan(study: Study, todo, *, slots: int = 1) -> list[Unit]:
         if scene.mode != "dynamic" or scene.dynamic.resonance is None:
             solo.append(k)
             continue
-        system, _, _ = build(scene)
-        if not ring_down_only(scene, system):
+        try:
+            system, _, _ = build(scene)
+            if not ring_down_only(scene, system):
+                solo.append(k)
+                continue
+            periods = scene.dynamic.resonance.periods
+            omega1 = float(transverse_modes(system.beam)[0][0])
+            steps = periods * 2 * math.pi / omega1 / stable_step(system)
+        except Exception:  # noqa: BLE001 - the lane runs alone, where its failure is recorded
             solo.append(k)
             continue
-        periods = scene.dynamic.resonance.periods
-        omega1 = float(transverse_modes(system.beam)[0][0])
-        steps = periods * 2 * math.pi / omega1 / stable_step(system)
         groups.setdefault(_signature(system, periods), []).append((steps, k))
     units = []
     for members in groups.values():
@@ -84,14 +88,22 @@ def _rows(study: Study, lanes) -> int:
     return sum(len(study.lanes[k].dynamic.resonance.amplitudes) for k in lanes)
 
 
+#: rows a chunk may be cut down to: measured (energetic, 8 elements, warm), 4 chunks of 7 rows ran as
+#: fast as batches of 7 and 21 rows (6.72 s against 6.58 s), while single rows lose the vmap's gain
+#: (8 one-row calls took 2.9x one 8-row batch: docs/benchmarks.md, "Resonance batches", row (a))
+MIN_CHUNK_ROWS = 8
+
+
 def _chunks(study: Study, batches: list[list[int]], slots: int) -> list[Unit]:
-    """The batches of one compiled structure as units of one row count: each batch is cut into
-    chunks of at most the smallest batch's rows (and at most an even share of all rows over
-    ``slots``), and every chunk is padded to the largest, so that one compilation serves them all.
-    The batch size is a shape: measured on the throughput benchmark (docs/benchmarks.md, "Studies"),
-    batches of 7 and 21 rows under two laws compiled four times, 36 s of a 48 s first call."""
+    """The batches of one compiled structure as units of one row count, so that one compilation
+    serves them all (the batch size is a shape: on the throughput benchmark, docs/benchmarks.md
+    "Studies", batches of 7 and 21 rows under two laws compiled four times, 36 s of a 48 s first
+    call). The row count is the smallest batch's, but at least ``MIN_CHUNK_ROWS`` (smaller batches
+    are padded up) and at most an even share of all rows over ``slots``; larger batches are cut into
+    chunks of it."""
     sizes = [_rows(study, batch) for batch in batches]
-    limit = max(1, min(min(sizes), math.ceil(sum(sizes) / slots)))
+    limit = max(min(sizes), MIN_CHUNK_ROWS)
+    limit = max(1, min(limit, max(sizes), math.ceil(sum(sizes) / slots)))
     chunks = []
     for batch in batches:
         count = math.ceil(_rows(study, batch) / limit)

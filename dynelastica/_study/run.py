@@ -170,6 +170,7 @@ def solve_study(
                     stream = _in_process(units, study, devices)
                 else:
                     stream = _on_dask(stack.enter_context(_dask_client(scheduler, workers)), units, study)
+                    stack.enter_context(contextlib.closing(stream))  # cancel before the client closes
                 for outcomes in stream:
                     stop = False
                     for o in outcomes:
