@@ -222,20 +222,21 @@ def test_an_edited_study_keeps_its_lanes(stopped_and_resumed, tmp_path):
 
 def test_lanes_of_a_batch_keep_their_own_amplitudes_and_cycles():
     """Rows of unequal lanes sliced back to their lanes: a batch of a damped tube with one amplitude
-    and one with two (and other analysed cycles) equals each run alone, bitwise (all padded to 4
-    rows: one compilation)."""
+    and one with two (and other analysed cycles) equals each run alone, bitwise (all padded to 3
+    rows: one compilation, the structure of STUDY's batches, below rippling at 200 nm)."""
     tubes = [d.Tube.from_preset(t) for t in ("20-walled", "30-walled")]
-    systems = [d.dynamic_beam(t, "harmonic", 150.0, 4, damping=1e-3) for t in tubes]
+    systems = [d.dynamic_beam(t, "energetic", 200.0, 4, damping=1e-3) for t in tubes]
     amplitudes, cycles = [[2.0], [2.0, 6.0]], [1, 2]
-    batch = ring_down_lanes(systems, amplitudes, periods=4.0, cycles=cycles, rows=4)
+    batch = ring_down_lanes(systems, amplitudes, periods=4.0, cycles=cycles, rows=3)
     for system, a, c, curve in zip(systems, amplitudes, cycles, batch, strict=True):
-        alone = ring_down_lanes([system], [a], periods=4.0, cycles=c, rows=4)[0]
+        alone = ring_down_lanes([system], [a], periods=4.0, cycles=c, rows=3)[0]
         assert curve.amplitude.shape == (len(a),)
         for field in ("amplitude", "angular_frequency", "damping_ratio"):
             np.testing.assert_array_equal(getattr(curve, field), getattr(alone, field))
-    # viscous damping c = 1e-3/ps (mass-proportional): ζ₁ = c/(2ω₁) = 0.03497 (measured 0.03492, 0.03493)
+    # viscous damping c = 1e-3/ps (mass-proportional): ζ₁ = c/(2ω₁) = 0.062119 (measured 0.062118 and
+    # 0.062109: 1.7e-4 at most, from the higher modes a finite amplitude excites)
     zeta = 1e-3 / (2 * batch[1].linear_angular_frequency)
-    np.testing.assert_allclose(batch[1].damping_ratio, zeta, rtol=3e-3)
+    np.testing.assert_allclose(batch[1].damping_ratio, zeta, rtol=1e-3)
 
 
 ENGINES = textwrap.dedent(
