@@ -234,7 +234,7 @@ def test_lanes_of_a_batch_keep_their_own_amplitudes_and_cycles():
         for field in ("amplitude", "angular_frequency", "damping_ratio"):
             np.testing.assert_array_equal(getattr(curve, field), getattr(alone, field))
     # viscous damping c = 1e-3/ps (mass-proportional): ζ₁ = c/(2ω₁) = 0.062119 (measured 0.062118 and
-    # 0.062109: 1.7e-4 at most, from the higher modes a finite amplitude excites)
+    # 0.062109: within 1.7e-4)
     zeta = 1e-3 / (2 * batch[1].linear_angular_frequency)
     np.testing.assert_allclose(batch[1].damping_ratio, zeta, rtol=1e-3)
 
