@@ -53,17 +53,28 @@ def _run(args) -> int:
         scene = load_scene_or_study(args.scene)
         stem = pathlib.Path(args.scene).stem
     out = check_output_path(args.output if args.output else pathlib.Path("out") / f"{stem}.h5")
-    if isinstance(scene, Study):
-        return _run_study(scene, out, args)
     start = time.perf_counter()
-    result = solve_scene(scene)
-    elapsed = time.perf_counter() - start
-    save(result, out)
+    if isinstance(scene, Study):  # written after every unit, resumed from ``out``
+        from . import solve_study
+
+        result = solve_study(
+            scene,
+            out,
+            devices=args.devices,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            resume=not args.restart,
+        )
+        elapsed, figures = time.perf_counter() - start, scene.lanes[0].figures
+    else:
+        result = solve_scene(scene)
+        elapsed, figures = time.perf_counter() - start, scene.figures
+        save(result, out)
     for line in summary(result):
         print(line)
     print(f"solved in {elapsed:.2f} s (including compilation)")
     print(f"wrote {out}")
-    if scene.figures and not args.no_plot:
+    if figures and not args.no_plot:
         from ._plot import save_figures
 
         for png in save_figures(out):
@@ -71,34 +82,6 @@ def _run(args) -> int:
     if result.status != "complete":
         print(f"error: {result.status.value}: {result.message} (what was computed is saved)", file=sys.stderr)
     return result.status.exit_code
-
-
-def _run_study(study, out: pathlib.Path, args) -> int:
-    from . import solve_study
-    from ._report import summary
-
-    start = time.perf_counter()
-    run = solve_study(
-        study,
-        out,
-        devices=args.devices,
-        scheduler=args.scheduler,
-        workers=args.workers,
-        resume=not args.restart,
-    )
-    elapsed = time.perf_counter() - start
-    for line in summary(run):
-        print(line)
-    print(f"solved in {elapsed:.2f} s (including compilation)")
-    print(f"wrote {out}")
-    if study.lanes[0].figures and not args.no_plot:
-        from ._plot import save_figures
-
-        for png in save_figures(out):
-            print(f"wrote {png}")
-    if run.status != "complete":
-        print(f"error: {run.status.value}: {run.message} (what was computed is saved)", file=sys.stderr)
-    return run.status.exit_code
 
 
 def _plot(args) -> int:

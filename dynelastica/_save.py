@@ -9,7 +9,6 @@ import os
 import pathlib
 
 import h5py
-import numpy as np
 
 from ._hdf5 import dataset as _dataset
 from ._hdf5 import index
@@ -62,14 +61,6 @@ def lane_name(lane: int) -> str:
     return f"{lane:05d}"
 
 
-def _coordinate(values) -> np.ndarray:
-    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
-        return np.asarray(values, dtype=float)
-    return np.asarray(
-        [v if isinstance(v, str) else json.dumps(v, sort_keys=True) for v in values], dtype=object
-    )
-
-
 def _write_study(f: h5py.File, run: StudyRun, reuse: dict[int, h5py.Group]) -> None:
     """A study: root attributes, ``/study`` (one row per lane: coordinates, status, message) and one
     ``/lanes/<lane>`` group per lane that ran, in a single scene's layout. ``reuse``: lane → the group
@@ -89,12 +80,14 @@ def _write_study(f: h5py.File, run: StudyRun, reuse: dict[int, h5py.Group]) -> N
     g.attrs["combine"] = study.combine
     lane = index(g, "lane", len(study), "lane index, in lane order (the last axis varies fastest)")
     for key in study.keys:
-        values = [c[key] for c in study.coordinates]
+        values = run.coordinate(key)  # numbers as floats; strings, and tables as JSON text
+        if values.dtype == object:
+            values = [v if isinstance(v, str) else json.dumps(v, sort_keys=True) for v in values]
         units = _AXIS_UNITS.get(key)
         description = f"study axis: scene key {key}, per lane" + (
             "" if units else " (units: as the key's in docs/scenes.md; 1 if it has none)"
         )
-        _dataset(g, key, _coordinate(values), units or "1", description, (lane,))
+        _dataset(g, key, values, units or "1", description, (lane,))
     statuses = ["pending" if s is None else s.value for s in run.statuses]
     _dataset(g, "status", statuses, "1", "per lane: a status, or pending (not run yet)", (lane,))
     _dataset(g, "message", list(run.messages), "1", "per lane: why it is not complete", (lane,))

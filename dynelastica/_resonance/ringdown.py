@@ -95,13 +95,27 @@ def _one_run(system, y0, duration, dt, saves: int):
     return ts, saved["tip_displacement"][:, 1]
 
 
+def _vmapped_runs(system, states, durations, dts, saves: int, batched_system: bool):
+    run = eqx.filter_vmap(_one_run, in_axes=(0 if batched_system else None, 0, 0, 0, None))
+    return run(system, states, durations, dts, saves)
+
+
 @compiled
 def _batched_runs(system, states, durations, dts, saves: int, batched_system: bool):
     """(times, tip signals), each (batch, saves), of vmapped Verlet runs over initial ``states`` with
     their own durations and steps (and systems, when ``batched_system``). One compilation per beam
     structure and batch size: amplitudes, durations and tube parameters are data."""
-    run = eqx.filter_vmap(_one_run, in_axes=(0 if batched_system else None, 0, 0, 0, None))
-    return run(system, states, durations, dts, saves)
+    return _vmapped_runs(system, states, durations, dts, saves, batched_system)
+
+
+def check_devices(devices) -> int:
+    """``devices`` if it is a number of local JAX devices (1 to all), else a DynelasticaError."""
+    available = len(jax.devices())
+    if isinstance(devices, bool) or not isinstance(devices, int) or not 1 <= devices <= available:
+        raise DynelasticaError(
+            f"devices must be an integer in [1, {available}] (the local JAX devices); got {devices!r}"
+        )
+    return devices
 
 
 def ring_down_curve(
@@ -181,11 +195,7 @@ def ring_down_lanes(
         raise DynelasticaError(
             f"ring_down_lanes: {len(systems)} systems but {len(amplitudes)} amplitude lists"
         )
-    available = len(jax.devices())
-    if isinstance(devices, bool) or not isinstance(devices, int) or not 1 <= devices <= available:
-        raise DynelasticaError(
-            f"devices must be an integer in [1, {available}] (the local JAX devices); got {devices!r}"
-        )
+    check_devices(devices)
     start = time.perf_counter()
     omegas = [float(transverse_modes(s.beam)[0][0]) for s in systems]
     saves = int(np.ceil(periods * SAMPLES_PER_PERIOD)) + 1
@@ -239,11 +249,10 @@ def _sharded_runs(system, states, durations, dts, saves: int, devices: int):
     mesh = jax.sharding.Mesh(np.asarray(jax.devices()[:devices]), ("rows",))
     rows = jax.sharding.PartitionSpec("rows")
     arrays, static = eqx.partition((system, states), eqx.is_array)
-    run = eqx.filter_vmap(_one_run, in_axes=(0, 0, 0, 0, None))
 
     def local(arrays, durations, dts):
         system, states = eqx.combine(arrays, static)
-        return run(system, states, durations, dts, saves)
+        return _vmapped_runs(system, states, durations, dts, saves, True)
 
     sharded = jax.shard_map(local, mesh=mesh, in_specs=(rows, rows, rows), out_specs=rows, check_vma=False)
     return sharded(arrays, durations, dts)

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from .._errors import DynelasticaError, SceneError
+from .fields import _integer
 from .parse import SCENE_TABLES, SIZE_EFFECT_KEYS, is_lane_study, parse_scene, read_text
 from .registry import is_study
 from .schema import Scene
@@ -115,12 +116,9 @@ def _range(spec: Mapping, where: str) -> tuple[float, ...]:
         values = np.geomspace(start, stop, num)
     else:
         raise SceneError(f"{where}.spacing must be 'linear' or 'log'; got {spacing!r}")
-    if all(isinstance(v, int) and not isinstance(v, bool) for v in (start, stop)) and np.all(
-        values == np.round(values)
-    ):
-        return tuple(
-            int(round(v)) for v in values
-        )  # e.g. discretisation.elements = {start = 4, stop = 16, num = 4}
+    whole = all(isinstance(v, int) and not isinstance(v, bool) for v in (start, stop))
+    if whole and np.all(values == np.round(values)):  # e.g. discretisation.elements = {start = 4, …}
+        return tuple(int(round(v)) for v in values)
     return tuple(float(v) for v in values)
 
 
@@ -218,12 +216,8 @@ def parse_study(scene: str | Mapping[str, Any], *, source: str = "<study>") -> S
     combine = options.get("combine", "product")
     if combine not in ("product", "zip"):
         raise SceneError(f"study.combine must be 'product' or 'zip'; got {combine!r}")
-    batch_size = options.get("batch_size", DEFAULT_BATCH_SIZE)
-    if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1:
-        raise SceneError(f"study.batch_size must be an integer >= 1; got {batch_size!r}")
-    workers = options.get("workers", 2)
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise SceneError(f"study.workers must be an integer >= 1; got {workers!r}")
+    batch_size = _integer(options, "batch_size", "study", DEFAULT_BATCH_SIZE)
+    workers = _integer(options, "workers", "study", 2)
     scheduler = options.get("scheduler")
     if scheduler is not None and (not isinstance(scheduler, str) or not scheduler):
         raise SceneError(

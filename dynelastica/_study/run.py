@@ -15,6 +15,7 @@ import jax
 from .._errors import DynelasticaError
 from .._io import check_output_path
 from .._load import load
+from .._resonance.ringdown import check_devices
 from .._results.study import StudyRun, study_status
 from .._save import save_study
 from .._scene.study import Study
@@ -138,12 +139,7 @@ def solve_study(
     workers = study.workers if workers is None else workers
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise DynelasticaError(f"workers must be an integer >= 1; got {workers!r}")
-    available = len(jax.devices())
-    devices = available if devices is None else devices
-    if isinstance(devices, bool) or not isinstance(devices, int) or not 1 <= devices <= available:
-        raise DynelasticaError(
-            f"devices must be an integer in [1, {available}] (the local JAX devices); got {devices!r}"
-        )
+    devices = len(jax.devices()) if devices is None else check_devices(devices)
     n = len(study)
     results, statuses, messages = [None] * n, [None] * n, [""] * n
     written: set[int] = set()
