@@ -1,0 +1,267 @@
+"""Issue 13 design study: does an element enriched with a curvature jump hold a sharp phase boundary?
+
+A static prototype, not yet part of the library. A cantilever (energetic law, relaxed energy w**)
+under a dead transverse tip force P past rippling has one phase boundary at s_b where |M| = M₀; the
+curvature jumps there from κ₂ (rippled, s < s_b) to κ₁ (smooth). Two discrete equilibria are
+compared on the same Hermite meshes:
+
+- **cell** (today's dynamic beam): w** sampled at 4 Gauss points per element; the element holding
+  s_b smears the jump over the Maxwell plateau (``d.static_equilibrium``);
+- **enriched**: the element e holding s_b gets r(s) += c (ψ − I_h ψ)(s), ψ = ½ (s − s_b)₊², c ∈ R²
+  (I_h: the element's Hermite interpolant, so the enrichment and its slope vanish at both nodes and
+  the field stays C¹). r'' then jumps by c at s_b. The element is integrated with 4 Gauss points on
+  each side of s_b, and s_b itself is a coordinate: the equilibrium makes the energy stationary in
+  (q, c, s_b), i.e. the Eshelby driving force at s_b vanishes (f = 0, the energetic law).
+
+For each mesh it prints the tip deflection, s_b and the clamp curvature with their errors against
+the finest enriched mesh, and the fitted mesh orders. An independent reference is the static
+elastica (``d.TipLoad``, inextensible; the extensible beam differs from it by O(P/EA)).
+
+Measured (2026-12-21, P = 1.5 M₀/L, L = 200 nm; errors against 32 enriched elements):
+
+    elements   cell tip error   enriched tip error   enriched s_b error (nm)
+       4          2.4e-2             4.8e-3                 0.56
+       8          3.3e-3             6.3e-4                 0.22
+      16          (fails)            2.1e-4                 0.11
+
+The cell equilibrium (``d.static_equilibrium``, 100 load increments) fails at 16 and 32 elements
+(Newton and Dogleg cycle on the Maxwell plateau). The enrichment is 5× more accurate at 8 elements in
+the tip deflection (fitted order 2.25), but s_b converges only at order ~1.2 and the curvature just
+left of s_b stays 1.5 % above κ₂ at 32 elements, where the exact solution has exactly κ₂: the
+stationarity in s_b balances one-sided pointwise curvatures, which the displacement element gets
+only to low order. Not yet the ≥ 2 that issue 13 asks of s_b; the next thing to try is a mixed
+(moment) variable at the boundary, or the boundary-following node.
+
+Usage: python analysis/proto_enriched_boundary.py [--elements 4 8 16 32] [--load 1.5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import dynelastica as d
+
+_GX, _GW = np.polynomial.legendre.leggauss(4)
+G_XI, G_W = 0.5 * (_GX + 1.0), 0.5 * _GW
+
+
+def _hermite_derivatives(x, h):
+    """dN, d2N (…, 4) of the element's Hermite basis at local arc length x ∈ [0, h] (traced)."""
+    xi = x / h
+    dn = jnp.stack(
+        [(-6 * xi + 6 * xi**2) / h, 1 - 4 * xi + 3 * xi**2, (6 * xi - 6 * xi**2) / h, -2 * xi + 3 * xi**2], -1
+    )
+    d2n = jnp.stack([(-6 + 12 * xi) / h**2, (-4 + 6 * xi) / h, (6 - 12 * xi) / h**2, (-2 + 6 * xi) / h], -1)
+    return dn, d2n
+
+
+def _density(beam, d1, d2, rippled):
+    """½EA ε² + w_branch(κ) with the rippled branch C|κ|^a where ``rippled`` (a bool or a mask) or the
+    smooth ½Bκ². The rippled branch is evaluated at a safe curvature (κ₂) where it is not used: its
+    second derivative is infinite at κ = 0, and 0 × ∞ would make the Hessian NaN."""
+    stretch = jnp.sqrt(jnp.sum(d1**2, -1))
+    curvature = (d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]) / stretch**3
+    safe = jnp.where(rippled, curvature, beam.bending.maxwell_curvatures[1])
+    w = jnp.where(rippled, beam.bending.rippled_energy(safe), beam.bending.smooth_energy(curvature))
+    return 0.5 * beam.axial_stiffness * (stretch - 1.0) ** 2 + w, curvature
+
+
+def _enriched_element(beam, dofs, xb, c):
+    """Energy (aJ) and the curvatures at both sides of s_b of the enriched element (nodes' DOFs ``dofs``
+    (2, 4), boundary at local arc length ``xb``, jump amplitude ``c`` (2,)); rippled on the left."""
+    h = beam.mesh.element_length
+    coef = jnp.stack([dofs[0, 0:2], dofs[0, 2:4], dofs[1, 0:2], dofs[1, 2:4]])  # (4 basis, 2 comps)
+    psi_h, dpsi_h = 0.5 * (h - xb) ** 2, h - xb  # ψ and ψ' at the right node (both 0 at the left)
+
+    def side(x, right):
+        dn, d2n = _hermite_derivatives(x, h)
+        i1 = dn[..., 2] * psi_h + dn[..., 3] * dpsi_h  # (I_h ψ)'
+        i2 = d2n[..., 2] * psi_h + d2n[..., 3] * dpsi_h  # (I_h ψ)''
+        phi1 = (x - xb if right else 0.0) - i1
+        phi2 = (1.0 if right else 0.0) - i2
+        d1 = dn @ coef + phi1[..., None] * c
+        d2 = d2n @ coef + phi2[..., None] * c
+        return _density(beam, d1, d2, rippled=not right)
+
+    left_x, right_x = xb * G_XI, xb + (h - xb) * G_XI
+    (wl, _), (wr, _) = side(left_x, False), side(right_x, True)
+    energy = xb * jnp.sum(G_W * wl) + (h - xb) * jnp.sum(G_W * wr)
+    (_, kl), (_, kr) = side(jnp.asarray([xb]), False), side(jnp.asarray([xb]), True)
+    return energy, kl[0], kr[0]
+
+
+def enriched_potential(beam, element, force, z, sb):
+    """Π(q, c; s_b) = U − P y_tip with z = (q, c₀, c₁); ``element`` holds s_b; rippled on [0, s_b]."""
+    q, c = z[:-2], z[-2:]
+    nodal = beam.assemble(q)
+    _, d1, d2 = beam.mesh.interpolate(nodal, G_XI)
+    h = beam.mesh.element_length
+    index = jnp.arange(beam.mesh.elements)[:, None] + jnp.zeros((1, G_XI.size), int)
+    w, _ = _density(beam, d1, d2, rippled=index < element)
+    per_element = h * jnp.sum(w * G_W[None, :], axis=1)
+    xb = sb - element * h
+    scale = 1.0 / jnp.sqrt(xb * (h - xb) / h**2)  # the enrichment's stiffness vanishes like xb (h − xb)
+    enriched, _, _ = _enriched_element(beam, nodal[element : element + 2], xb, scale * c)
+    u = jnp.sum(per_element) - per_element[element] + enriched
+    return u - force * nodal[-1, 1]
+
+
+def solve_enriched(beam, force, q0, sb0, jump0):
+    """Equilibrium in (q, c) at each s_b (Newton), and s_b where ∂Π/∂s_b = 0 (the driving force
+    vanishes: the energetic law), by a bracketed root in the element holding it, relocating the
+    element while the root lies outside it. Returns (z, s_b, converged, element)."""
+    h = beam.mesh.element_length
+    state = {"z": jnp.concatenate([q0, jnp.asarray([0.0, 0.0])])}
+    element = int(np.clip(np.floor(sb0 / h), 0, beam.mesh.elements - 1))
+
+    def compiled(element):
+        potential = lambda z, sb: enriched_potential(beam, element, force, z, sb)  # noqa: E731
+        grad_s = jax.jit(jax.grad(potential, argnums=1))
+
+        @jax.jit
+        def solve(z0, sb):
+            # plain Newton, a fixed 30 iterations (converges in ~6 from the harmonic equilibrium);
+            # optimistix's Newton stopped on its update-size test before the roundoff floor here
+            def body(_, z):
+                g = jax.grad(potential)(z, sb)
+                step = -jnp.linalg.solve(jax.hessian(potential)(z, sb), g)
+                pi0 = potential(z, sb)
+
+                def worse(alpha):  # backtrack while Π does not decrease (or is not finite)
+                    trial = potential(z + alpha * step, sb)
+                    return (alpha > 1e-4) & ~(trial <= pi0 + 1e-12 * jnp.abs(pi0))
+
+                alpha = jax.lax.while_loop(worse, lambda a: 0.5 * a, jnp.asarray(1.0))
+                return z + alpha * step
+
+            z = jax.lax.fori_loop(0, 30, body, z0)
+            update = jnp.max(jnp.abs(body(0, z) - z))  # nm (slopes: 1), at the roundoff floor
+            return z, jnp.isfinite(update) & (update < 1e-8)
+
+        return solve, grad_s
+
+    def inner(solve, sb):
+        z, ok = solve(state["z"], jnp.asarray(sb))
+        return z, bool(ok)
+
+    for _ in range(beam.mesh.elements):
+        solve, grad_s = compiled(element)
+        lo, hi = element * h + 1e-4 * h, (element + 1) * h - 1e-4 * h
+
+        def g(sb, solve=solve, grad_s=grad_s):
+            z, ok = inner(solve, sb)
+            if not ok:
+                raise RuntimeError(f"inner equilibrium failed at s_b = {sb}")
+            state["z"] = z
+            return float(grad_s(z, sb)), ok
+
+        g_lo, ok_lo = g(lo)
+        g_hi, ok_hi = g(hi)
+        if g_lo > 0 and g_hi > 0:  # Π*(s_b) increasing: the root is to the left
+            element -= 1
+            continue
+        if g_lo < 0 and g_hi < 0:
+            element += 1
+            continue
+        for _ in range(200):  # secant-bisection (Illinois) on g(s_b)
+            mid = hi - g_hi * (hi - lo) / (g_hi - g_lo)
+            g_mid, ok = g(mid)
+            if (g_mid > 0) == (g_hi > 0):
+                hi, g_hi, g_lo = mid, g_mid, 0.5 * g_lo
+            else:
+                lo, g_lo, hi, g_hi = hi, g_hi, mid, g_mid
+            if abs(hi - lo) < 1e-12 * h or g_mid == 0.0:
+                break
+        z, ok = inner(solve, mid)
+        return z, mid, bool(ok), element
+    return state["z"], float("nan"), False, element
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--elements", type=int, nargs="+", default=[4, 8, 16, 32])
+    parser.add_argument("--load", type=float, default=1.5, help="P L / M0")
+    parser.add_argument("--length", type=float, default=200.0)
+    args = parser.parse_args()
+    tube = d.Tube.from_preset("20-walled")
+    bending = d.PhaseTransformingBending.from_tube(tube)
+    m0 = float(bending.maxwell_moment)
+    k1, k2 = (float(k) for k in bending.maxwell_curvatures)
+    length = args.length
+    force = args.load * m0 / length
+    print(f"20-walled, L = {length:g} nm, tip force P = {args.load:g} M0/L = {force:.6g} nN, energetic (w**)")
+    rows = []
+    for n in args.elements:
+        start = time.perf_counter()
+        system = d.dynamic_beam(
+            tube, "energetic", length, n, loads=[d.NodalForce([0.0, 1.0], d.Constant(force))]
+        )
+        beam = system.beam
+        try:
+            q_cell = d.static_equilibrium(system, substeps=100)
+        except d.SolverError:
+            q_cell = beam.rest()
+        cell_tip = float(beam.tip(q_cell)[1])
+        _, kappa = beam.strains(q_cell)
+        t_cell = time.perf_counter() - start
+        start = time.perf_counter()
+        guess = d.static_equilibrium(
+            d.dynamic_beam(tube, "harmonic", length, n, loads=[d.NodalForce([0.0, 1.0], d.Constant(force))])
+        )
+        z, sb, ok, element = solve_enriched(beam, force, guess, length - m0 / force, -(k2 - k1))
+        q = z[:-2]
+        t_enr = time.perf_counter() - start
+        h = beam.mesh.element_length
+        xb = sb - element * h
+        c = z[-2:] / np.sqrt(xb * (h - xb) / h**2)
+        _, kl, kr = _enriched_element(beam, beam.assemble(q)[element : element + 2], xb, c)
+        rows.append(
+            dict(
+                n=n,
+                cell_tip=cell_tip,
+                cell_root=float(kappa[0, 0]),
+                tip=float(beam.tip(q)[1]),
+                sb=float(sb),
+                kl=float(kl),
+                kr=float(kr),
+                ok=ok,
+                t_cell=t_cell,
+                t_enr=t_enr,
+            )
+        )
+        r = rows[-1]
+        print(
+            f"  {n:3d} el: cell tip {cell_tip:.9f} | enriched tip {r['tip']:.9f}, s_b {r['sb']:.7f} "
+            f"(element {element}), κ⁻/κ₂ {r['kl'] / k2:.6f}, κ⁺/κ₁ {r['kr'] / k1:.6f}, converged {ok} "
+            f"[{t_cell:.1f} s, {t_enr:.1f} s]",
+            flush=True,
+        )
+    ref = rows[-1]
+    elastica = d.solve_static(d.TipLoad(length), d.material(tube, "energetic"), d.LoadPath("force", [force]))
+    el_tip = float(np.asarray(elastica.deflection)[0])
+    el_sb = float(np.asarray(elastica.extras["boundary_arclength"])[0])
+    print(
+        f"static elastica (inextensible): tip {el_tip:.9f} nm, s_b {el_sb:.7f} nm; finest enriched "
+        f"differs by {abs(ref['tip'] - el_tip) / abs(el_tip):.2e} (tip), {abs(ref['sb'] - el_sb):.2e} nm (s_b)"
+    )
+    print(f"errors against the finest enriched mesh ({ref['n']} elements)")
+    print(f"{'el':>4} {'cell tip err':>13} {'enr tip err':>12} {'s_b err nm':>11}")
+    ns = np.array([r["n"] for r in rows[:-1]], dtype=float)
+    ec = np.array([abs(r["cell_tip"] - ref["tip"]) / abs(ref["tip"]) for r in rows[:-1]])
+    ee = np.array([abs(r["tip"] - ref["tip"]) / abs(ref["tip"]) for r in rows[:-1]])
+    es = np.array([abs(r["sb"] - ref["sb"]) for r in rows[:-1]])
+    for i, r in enumerate(rows[:-1]):
+        print(f"{r['n']:>4} {ec[i]:13.3e} {ee[i]:12.3e} {es[i]:11.3e}")
+    for name, e in (("cell tip", ec), ("enriched tip", ee), ("s_b", es)):
+        keep = e > 0
+        if keep.sum() >= 2:
+            print(f"  fitted order {name}: {-np.polyfit(np.log(ns[keep]), np.log(e[keep]), 1)[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
