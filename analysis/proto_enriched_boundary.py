@@ -7,9 +7,10 @@ compared on the same Hermite meshes:
 
 - **cell** (today's dynamic beam): w** sampled at 4 Gauss points per element; the element holding
   s_b smears the jump over the Maxwell plateau (``d.static_equilibrium``);
-- **enriched**: the element e holding s_b gets r(s) += c (ψ − I_h ψ)(s), ψ = ½ (s − s_b)₊², c ∈ R²
+- **enriched**: the element e holding s_b gets r(s) += Σ_k c_k (ψ_k − I_h ψ_k)(s), ψ₂ = ½ (s − s_b)₊²
+  (and ψ₃ = (s − s_b)₊³/6 with two jumps), c_k ∈ R²
   (I_h: the element's Hermite interpolant, so the enrichment and its slope vanish at both nodes and
-  the field stays C¹). r'' then jumps by c at s_b. The element is integrated with 4 Gauss points on
+  the field stays C¹). r'' then jumps by c₂ at s_b (and r''' by c₃). The element is integrated with 4 Gauss points on
   each side of s_b, and s_b itself is a coordinate: the equilibrium makes the energy stationary in
   (q, c, s_b), i.e. the Eshelby driving force at s_b vanishes (f = 0, the energetic law).
 
@@ -17,20 +18,30 @@ For each mesh it prints the tip deflection, s_b and the clamp curvature with the
 the finest enriched mesh, and the fitted mesh orders. An independent reference is the static
 elastica (``d.TipLoad``, inextensible; the extensible beam differs from it by O(P/EA)).
 
-Measured (2026-12-21, P = 1.5 M₀/L, L = 200 nm; errors against 32 enriched elements):
+Measured (2026-12-21, P = 1.5 M₀/L, L = 200 nm; errors against 32 elements of the two-jump
+enrichment; relative for the tip deflection, nm for s_b):
 
-    elements   cell tip error   enriched tip error   enriched s_b error (nm)
-       4          2.4e-2             4.8e-3                 0.56
-       8          3.3e-3             6.3e-4                 0.22
-      16          (fails)            2.1e-4                 0.11
+    elements   cell tip   one jump: tip   s_b     two jumps: tip   s_b
+       4       2.4e-2          4.8e-3    0.56          3.5e-3     0.14
+       8       3.3e-3          6.3e-4    0.22          1.1e-4     2.4e-3
+      16       (fails)         2.1e-4    0.11          2.4e-6     3.6e-5
+    fitted order               2.25      1.2           5.3        6.0
 
-The cell equilibrium (``d.static_equilibrium``, 100 load increments) fails at 16 and 32 elements
-(Newton and Dogleg cycle on the Maxwell plateau). The enrichment is 5× more accurate at 8 elements in
-the tip deflection (fitted order 2.25), but s_b converges only at order ~1.2 and the curvature just
-left of s_b stays 1.5 % above κ₂ at 32 elements, where the exact solution has exactly κ₂: the
-stationarity in s_b balances one-sided pointwise curvatures, which the displacement element gets
-only to low order. Not yet the ≥ 2 that issue 13 asks of s_b; the next thing to try is a mixed
-(moment) variable at the boundary, or the boundary-following node.
+- **One jump** (of r'' only, ``--jumps 1``): s_b converges at order ~1.2 and the curvature just
+  left of s_b stays 1.5 % above κ₂ at 32 elements. The exact curvature also has a jump of slope
+  there (κ' = M'/w''(κ) differs between the branches), which a jump of r'' with a continuous r'''
+  cannot hold, so the one-sided curvatures that the stationarity in s_b balances are first order.
+- **Two jumps** (of r'' and r''', ``--jumps 2``, the default): each side of s_b is then its own
+  cubic, joined C¹ at s_b: the same space as a Hermite node that follows the boundary. The
+  curvatures at s_b reach κ₂ and κ₁ (to 5e-5 at 32 elements), and the tip deflection and s_b
+  converge at order 5–6. At 8 elements the tip is 30× more accurate than the cell representation's.
+- The cell equilibrium (``d.static_equilibrium``, 100 load increments) fails at 16 and 32 elements
+  (Newton and Dogleg cycle on the Maxwell plateau).
+- The finest enriched mesh differs from the inextensible elastica by 5.7e-4 (tip) and 1.3e-2 nm
+  (s_b): the beam's extensibility (EA = 1.09e5 nN). The harmonic law on the same beam differs from
+  its elastica by 2.0e-4, and is converged to 1e-7 at 8 elements.
+- The enrichment degenerates as s_b nears a node (both functions vanish there), so s_b is sought
+  at least 2 % of an element from the nodes; a dynamic version would move to the node itself.
 
 Usage: python analysis/proto_enriched_boundary.py [--elements 4 8 16 32] [--load 1.5]
 """
@@ -48,6 +59,8 @@ import dynelastica as d
 
 _GX, _GW = np.polynomial.legendre.leggauss(4)
 G_XI, G_W = 0.5 * (_GX + 1.0), 0.5 * _GW
+#: s_b is sought this fraction of an element away from its nodes (the enrichment degenerates there)
+MARGIN = 0.02
 
 
 def _hermite_derivatives(x, h):
@@ -73,19 +86,25 @@ def _density(beam, d1, d2, rippled):
 
 def _enriched_element(beam, dofs, xb, c):
     """Energy (aJ) and the curvatures at both sides of s_b of the enriched element (nodes' DOFs ``dofs``
-    (2, 4), boundary at local arc length ``xb``, jump amplitude ``c`` (2,)); rippled on the left."""
+    (2, 4), boundary at local arc length ``xb``); rippled on the left. ``c`` (2,) is the jump of r''
+    (ψ₂ = ½ (s − s_b)₊²); ``c`` (4,) adds the jump of r''' (ψ₃ = (s − s_b)₊³/6)."""
     h = beam.mesh.element_length
     coef = jnp.stack([dofs[0, 0:2], dofs[0, 2:4], dofs[1, 0:2], dofs[1, 2:4]])  # (4 basis, 2 comps)
-    psi_h, dpsi_h = 0.5 * (h - xb) ** 2, h - xb  # ψ and ψ' at the right node (both 0 at the left)
+    c = c.reshape(-1, 2)
+    r = h - xb
+    # ψ_k and ψ_k' at the right node (both 0 at the left): k = 2, 3
+    ends = [(0.5 * r**2, r), (r**3 / 6.0, 0.5 * r**2)][: c.shape[0]]
 
     def side(x, right):
         dn, d2n = _hermite_derivatives(x, h)
-        i1 = dn[..., 2] * psi_h + dn[..., 3] * dpsi_h  # (I_h ψ)'
-        i2 = d2n[..., 2] * psi_h + d2n[..., 3] * dpsi_h  # (I_h ψ)''
-        phi1 = (x - xb if right else 0.0) - i1
-        phi2 = (1.0 if right else 0.0) - i2
-        d1 = dn @ coef + phi1[..., None] * c
-        d2 = d2n @ coef + phi2[..., None] * c
+        d1, d2 = dn @ coef, d2n @ coef
+        u = x - xb if right else 0.0 * x
+        own = [(u, 1.0 if right else 0.0), (0.5 * u**2, u)]  # ψ_k', ψ_k'' on this side
+        for k, (psi_h, dpsi_h) in enumerate(ends):
+            i1 = dn[..., 2] * psi_h + dn[..., 3] * dpsi_h  # (I_h ψ_k)'
+            i2 = d2n[..., 2] * psi_h + d2n[..., 3] * dpsi_h  # (I_h ψ_k)''
+            d1 = d1 + (own[k][0] - i1)[..., None] * c[k]
+            d2 = d2 + (own[k][1] - i2)[..., None] * c[k]
         return _density(beam, d1, d2, rippled=not right)
 
     left_x, right_x = xb * G_XI, xb + (h - xb) * G_XI
@@ -95,9 +114,16 @@ def _enriched_element(beam, dofs, xb, c):
     return energy, kl[0], kr[0]
 
 
-def enriched_potential(beam, element, force, z, sb):
-    """Π(q, c; s_b) = U − P y_tip with z = (q, c₀, c₁); ``element`` holds s_b; rippled on [0, s_b]."""
-    q, c = z[:-2], z[-2:]
+def _scales(xb, h, count):
+    """Amplitude scales: the enrichment's stiffness vanishes like xb (h − xb) at the element's ends."""
+    base = 1.0 / jnp.sqrt(xb * (h - xb) / h**2)
+    return jnp.repeat(jnp.stack([base, base / h][:count]), 2)
+
+
+def enriched_potential(beam, element, force, z, sb, count=1):
+    """Π(q, c; s_b) = U − P y_tip with z = (q, c) (c: ``count`` 2-vector amplitudes); ``element``
+    holds s_b; rippled on [0, s_b]."""
+    q, c = z[: -2 * count], z[-2 * count :]
     nodal = beam.assemble(q)
     _, d1, d2 = beam.mesh.interpolate(nodal, G_XI)
     h = beam.mesh.element_length
@@ -105,22 +131,21 @@ def enriched_potential(beam, element, force, z, sb):
     w, _ = _density(beam, d1, d2, rippled=index < element)
     per_element = h * jnp.sum(w * G_W[None, :], axis=1)
     xb = sb - element * h
-    scale = 1.0 / jnp.sqrt(xb * (h - xb) / h**2)  # the enrichment's stiffness vanishes like xb (h − xb)
-    enriched, _, _ = _enriched_element(beam, nodal[element : element + 2], xb, scale * c)
+    enriched, _, _ = _enriched_element(beam, nodal[element : element + 2], xb, _scales(xb, h, count) * c)
     u = jnp.sum(per_element) - per_element[element] + enriched
     return u - force * nodal[-1, 1]
 
 
-def solve_enriched(beam, force, q0, sb0, jump0):
+def solve_enriched(beam, force, q0, sb0, count=1):
     """Equilibrium in (q, c) at each s_b (Newton), and s_b where ∂Π/∂s_b = 0 (the driving force
     vanishes: the energetic law), by a bracketed root in the element holding it, relocating the
     element while the root lies outside it. Returns (z, s_b, converged, element)."""
     h = beam.mesh.element_length
-    state = {"z": jnp.concatenate([q0, jnp.asarray([0.0, 0.0])])}
+    state = {"z": jnp.concatenate([q0, jnp.zeros(2 * count)])}
     element = int(np.clip(np.floor(sb0 / h), 0, beam.mesh.elements - 1))
 
     def compiled(element):
-        potential = lambda z, sb: enriched_potential(beam, element, force, z, sb)  # noqa: E731
+        potential = lambda z, sb: enriched_potential(beam, element, force, z, sb, count)  # noqa: E731
         grad_s = jax.jit(jax.grad(potential, argnums=1))
 
         @jax.jit
@@ -151,7 +176,7 @@ def solve_enriched(beam, force, q0, sb0, jump0):
 
     for _ in range(beam.mesh.elements):
         solve, grad_s = compiled(element)
-        lo, hi = element * h + 1e-4 * h, (element + 1) * h - 1e-4 * h
+        lo, hi = element * h + MARGIN * h, (element + 1) * h - MARGIN * h
 
         def g(sb, solve=solve, grad_s=grad_s):
             z, ok = inner(solve, sb)
@@ -187,6 +212,13 @@ def main() -> None:
     parser.add_argument("--elements", type=int, nargs="+", default=[4, 8, 16, 32])
     parser.add_argument("--load", type=float, default=1.5, help="P L / M0")
     parser.add_argument("--length", type=float, default=200.0)
+    parser.add_argument(
+        "--jumps",
+        type=int,
+        default=2,
+        choices=(1, 2),
+        help="1: a jump of r'' only; 2: also of its derivative",
+    )
     args = parser.parse_args()
     tube = d.Tube.from_preset("20-walled")
     bending = d.PhaseTransformingBending.from_tube(tube)
@@ -194,7 +226,9 @@ def main() -> None:
     k1, k2 = (float(k) for k in bending.maxwell_curvatures)
     length = args.length
     force = args.load * m0 / length
-    print(f"20-walled, L = {length:g} nm, tip force P = {args.load:g} M0/L = {force:.6g} nN, energetic (w**)")
+    print(
+        f"20-walled, L = {length:g} nm, tip force P = {args.load:g} M0/L = {force:.6g} nN, energetic (w**), {args.jumps} jump(s)"
+    )
     rows = []
     for n in args.elements:
         start = time.perf_counter()
@@ -213,12 +247,13 @@ def main() -> None:
         guess = d.static_equilibrium(
             d.dynamic_beam(tube, "harmonic", length, n, loads=[d.NodalForce([0.0, 1.0], d.Constant(force))])
         )
-        z, sb, ok, element = solve_enriched(beam, force, guess, length - m0 / force, -(k2 - k1))
-        q = z[:-2]
+        count = args.jumps
+        z, sb, ok, element = solve_enriched(beam, force, guess, length - m0 / force, count)
+        q = z[: -2 * count]
         t_enr = time.perf_counter() - start
         h = beam.mesh.element_length
         xb = sb - element * h
-        c = z[-2:] / np.sqrt(xb * (h - xb) / h**2)
+        c = z[-2 * count :] * _scales(xb, h, count)
         _, kl, kr = _enriched_element(beam, beam.assemble(q)[element : element + 2], xb, c)
         rows.append(
             dict(
