@@ -24,7 +24,7 @@ enrichment; relative for the tip deflection, nm for s_b):
     elements   cell tip   one jump: tip   s_b     two jumps: tip   s_b
        4       2.4e-2          4.8e-3    0.56          3.5e-3     0.14
        8       3.3e-3          6.3e-4    0.22          1.1e-4     2.4e-3
-      16       (fails)         2.1e-4    0.11          2.4e-6     3.6e-5
+      16       (failed)         2.1e-4    0.11          2.4e-6     3.6e-5
     fitted order               2.25      1.2           5.3        6.0
 
 - **One jump** (of r'' only, ``--jumps 1``): s_b converges at order ~1.2 and the curvature just
@@ -56,6 +56,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import dynelastica as d
+import dynelastica.resonance as dr
 
 _GX, _GW = np.polynomial.legendre.leggauss(4)
 G_XI, G_W = 0.5 * (_GX + 1.0), 0.5 * _GW
@@ -207,6 +208,30 @@ def solve_enriched(beam, force, q0, sb0, count=1):
     return state["z"], float("nan"), False, element
 
 
+def onset_table(elements, length: float) -> None:
+    """The rippling onset of the linear mode 1 (energetic law): today's ``dr.rippling_amplitude`` (the
+    most bent Gauss point reaches M₀) against the amplitude at which the clamp node does, which is
+    where a sharp boundary nucleates (M = B κ(0) for a beam straight at rest)."""
+    tube = d.Tube.from_preset("20-walled")
+    rows = []
+    for n in elements:
+        system = d.dynamic_beam(tube, "energetic", length, n)
+        beam = system.beam
+        q = d.mode_state(beam, 1, 1.0)  # 1 nm at the tip; the linear mode scales
+        nodal, h = beam.assemble(q), beam.mesh.element_length
+        a, b = nodal[0], nodal[1]
+        d2 = (-6 * a[0:2] - 4 * h * a[2:4] + 6 * b[0:2] - 2 * h * b[2:4]) / h**2  # r''(0)
+        kappa = float((a[2] * d2[1] - a[3] * d2[0]) / jnp.linalg.norm(a[2:4]) ** 3)
+        m0, stiffness = float(beam.bending.maxwell_moment), float(beam.bending.bending_stiffness)
+        rows.append((n, float(dr.rippling_amplitude(system)), m0 / (stiffness * kappa)))
+    print(f"rippling onset of mode 1, 20-walled, L = {length:g} nm; errors against {rows[-1][0]} elements")
+    print(f"{'el':>4} {'Gauss point nm':>15} {'error':>9} {'clamp node nm':>14} {'error':>9}")
+    for n, gauss, node in rows:
+        print(
+            f"{n:>4} {gauss:15.6f} {gauss / rows[-1][1] - 1:9.2e} {node:14.8f} {node / rows[-1][2] - 1:9.2e}"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--elements", type=int, nargs="+", default=[4, 8, 16, 32])
@@ -220,6 +245,7 @@ def main() -> None:
         help="1: a jump of r'' only; 2: also of its derivative",
     )
     args = parser.parse_args()
+    onset_table([*args.elements, 2 * args.elements[-1]], args.length)
     tube = d.Tube.from_preset("20-walled")
     bending = d.PhaseTransformingBending.from_tube(tube)
     m0 = float(bending.maxwell_moment)
@@ -238,9 +264,9 @@ def main() -> None:
         beam = system.beam
         try:
             q_cell = d.static_equilibrium(system, substeps=100)
-        except d.SolverError:
-            q_cell = beam.rest()
-        cell_tip = float(beam.tip(q_cell)[1])
+            cell_tip = float(beam.tip(q_cell)[1])
+        except d.SolverError:  # Newton and Dogleg cycle on the Maxwell plateau
+            q_cell, cell_tip = beam.rest(), float("nan")
         _, kappa = beam.strains(q_cell)
         t_cell = time.perf_counter() - start
         start = time.perf_counter()
@@ -293,7 +319,7 @@ def main() -> None:
     for i, r in enumerate(rows[:-1]):
         print(f"{r['n']:>4} {ec[i]:13.3e} {ee[i]:12.3e} {es[i]:11.3e}")
     for name, e in (("cell tip", ec), ("enriched tip", ee), ("s_b", es)):
-        keep = e > 0
+        keep = np.isfinite(e) & (e > 0)
         if keep.sum() >= 2:
             print(f"  fitted order {name}: {-np.polyfit(np.log(ns[keep]), np.log(e[keep]), 1)[0]:.2f}")
 
