@@ -7,16 +7,19 @@ compared on the same Hermite meshes:
 
 - **cell** (today's dynamic beam): w** sampled at 4 Gauss points per element; the element holding
   s_b smears the jump over the Maxwell plateau (``d.static_equilibrium``);
-- **enriched**: the element e holding s_b gets r(s) += Σ_k c_k (ψ_k − I_h ψ_k)(s), ψ₂ = ½ (s − s_b)₊²
-  (and ψ₃ = (s − s_b)₊³/6 with two jumps), c_k ∈ R²
-  (I_h: the element's Hermite interpolant, so the enrichment and its slope vanish at both nodes and
-  the field stays C¹). r'' then jumps by c₂ at s_b (and r''' by c₃). The element is integrated with 4 Gauss points on
-  each side of s_b, and s_b itself is a coordinate: the equilibrium makes the energy stationary in
-  (q, c, s_b), i.e. the Eshelby driving force at s_b vanishes (f = 0, the energetic law).
+- **enriched**: the element e holding s_b gets r(s) += Σ_k c_k (ψ_k − I_h ψ_k)(s), c_k ∈ R², with
+  ψ₂ = ½ (s − s_b)₊² (and ψ₃ = (s − s_b)₊³/6 with two jumps); I_h is the element's Hermite
+  interpolant, so the enrichment and its slope vanish at both nodes and the field stays C¹. r'' then
+  jumps by c₂ at s_b (and r''' by c₃). The element is integrated with 4 Gauss points on each side of
+  s_b, each side with its own branch energy, and s_b itself is a coordinate: the equilibrium makes
+  the energy stationary in (q, c, s_b), i.e. the Eshelby driving force at s_b vanishes (f = 0, the
+  energetic law).
 
-For each mesh it prints the tip deflection, s_b and the clamp curvature with their errors against
-the finest enriched mesh, and the fitted mesh orders. An independent reference is the static
-elastica (``d.TipLoad``, inextensible; the extensible beam differs from it by O(P/EA)).
+It first prints the linear mode-1 rippling onset two ways (the most bent Gauss point, and the clamp
+node, reaching M₀), then for each mesh the tip deflection, s_b and the curvatures on both sides of
+s_b, the errors against the finest enriched mesh, and the fitted mesh orders. An independent
+reference is the static elastica (``d.TipLoad``, inextensible; the extensible beam differs from it
+by O(P/EA)).
 
 Measured (2026-12-21, P = 1.5 M₀/L, L = 200 nm; errors against 32 elements of the two-jump
 enrichment; relative for the tip deflection, nm for s_b):
@@ -184,10 +187,9 @@ def solve_enriched(beam, force, q0, sb0, count=1):
             if not ok:
                 raise RuntimeError(f"inner equilibrium failed at s_b = {sb}")
             state["z"] = z
-            return float(grad_s(z, sb)), ok
+            return float(grad_s(z, sb))
 
-        g_lo, ok_lo = g(lo)
-        g_hi, ok_hi = g(hi)
+        g_lo, g_hi = g(lo), g(hi)
         if g_lo > 0 and g_hi > 0:  # Π*(s_b) increasing: the root is to the left
             element -= 1
             continue
@@ -196,15 +198,14 @@ def solve_enriched(beam, force, q0, sb0, count=1):
             continue
         for _ in range(200):  # secant-bisection (Illinois) on g(s_b)
             mid = hi - g_hi * (hi - lo) / (g_hi - g_lo)
-            g_mid, ok = g(mid)
+            g_mid = g(mid)
             if (g_mid > 0) == (g_hi > 0):
                 hi, g_hi, g_lo = mid, g_mid, 0.5 * g_lo
             else:
                 lo, g_lo, hi, g_hi = hi, g_hi, mid, g_mid
             if abs(hi - lo) < 1e-12 * h or g_mid == 0.0:
                 break
-        z, ok = inner(solve, mid)
-        return z, mid, bool(ok), element
+        return state["z"], mid, True, element  # the last g() solved at mid
     return state["z"], float("nan"), False, element
 
 
@@ -266,8 +267,7 @@ def main() -> None:
             q_cell = d.static_equilibrium(system, substeps=100)
             cell_tip = float(beam.tip(q_cell)[1])
         except d.SolverError:  # Newton and Dogleg cycle on the Maxwell plateau
-            q_cell, cell_tip = beam.rest(), float("nan")
-        _, kappa = beam.strains(q_cell)
+            cell_tip = float("nan")
         t_cell = time.perf_counter() - start
         start = time.perf_counter()
         guess = d.static_equilibrium(
@@ -285,7 +285,6 @@ def main() -> None:
             dict(
                 n=n,
                 cell_tip=cell_tip,
-                cell_root=float(kappa[0, 0]),
                 tip=float(beam.tip(q)[1]),
                 sb=float(sb),
                 kl=float(kl),
