@@ -312,7 +312,7 @@ def run_sharp(system, q0, duration, dt, saves, slots=None):
         return jax.lax.scan(lambda c, _: segment(c), carry, None, length=saves - 1)
 
     carry = (q0, jnp.zeros_like(q0), f0, choice, z, jnp.array(0), jnp.array(0))
-    jax.block_until_ready(run(carry))  # compile
+    run = run.lower(carry).compile()  # compiled ahead, so that the wall time is the run's alone
     start = time.perf_counter()
     carry, (tips, energies, sb) = jax.block_until_ready(run(carry))
     wall = time.perf_counter() - start
@@ -431,7 +431,7 @@ def run_lagged(system, q0, duration, dt, saves, slots, every, linearise=False):
     _, (choice, z, _, _) = sharp.energy(q0, sharp.initial())
     u0, z, frozen = update(q0, z, choice)
     carry = (q0, jnp.zeros_like(q0), force(q0, frozen), z, frozen, jnp.array(0.0))
-    jax.block_until_ready(run(carry))
+    run = run.lower(carry).compile()
     start = time.perf_counter()
     _, (tips, totals, released, sb) = jax.block_until_ready(run(carry))
     wall = time.perf_counter() - start
@@ -468,7 +468,7 @@ def run_cell(system, q0, duration, dt, saves):
         return jax.lax.scan(segment, carry, None, length=saves - 1)
 
     carry = (q0, jnp.zeros_like(q0), beam.internal_force(q0))
-    jax.block_until_ready(run(carry))
+    run = run.lower(carry).compile()
     start = time.perf_counter()
     _, tips = jax.block_until_ready(run(carry))
     wall = time.perf_counter() - start
