@@ -38,12 +38,12 @@ script's own loop as a check of the loop. Also printed: the energy drift max|E �
 (Verlet's own fluctuation included), the largest s_b, the cost per step, the errors against the finest
 sharp mesh, and the fitted mesh orders.
 
-Measured (2026-12-22, ``--slots 8``; B_eff/B, the cell column from ``dr.ring_down_curve``):
+Measured (2026-12-22, ``--slots 8``, 16 slots for 16 elements at 39 nm; B_eff/B, the cell column from ``dr.ring_down_curve``):
 
     elements   sharp 25 nm   cell 25 nm   sharp 39 nm   cell 39 nm   sharp / cell cost per step
        4        0.8895865     0.902779     0.6845772     0.689878       60–170×
        8        0.8882872     0.888102     0.6847376     0.689029      150–230×
-      16        0.8881414     0.889681     (see docs)    0.686646      150–250×
+      16        0.8881414     0.889681     0.6849633     0.686646      250–330×
 
 At 25 nm (one boundary) the successive changes 1.30e-3 and 1.46e-4 give order 3.2; at 39 nm much of
 the tube is on the Maxwell plateau (a mixture), which one boundary per element does not hold well
