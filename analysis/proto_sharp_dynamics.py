@@ -141,7 +141,7 @@ def _boundary_energy(beam, dofs, z):
 
 
 def _solve_boundary(beam, dofs, z0, active):
-    """Newton with backtracking on the element energy in z = (x_b/h, ĉ), x_b kept in [X_MIN, 1 − X_MIN]:
+    """Newton with backtracking on the element energy in z = (x_b/h, Δr, Δθ), x_b kept in [X_MIN, 1 − X_MIN]:
     (z, converged, Newton iterations)."""
     energy = lambda z: _boundary_energy(beam, dofs, z)  # noqa: E731
     lo, hi = X_MIN, 1.0 - X_MIN
@@ -250,22 +250,6 @@ class SharpEnergy:
         u = jnp.sum(jnp.take_along_axis(table, choice[:, None], axis=1))
         z_next = z.at[index].set(jnp.where(ok[:, None], z1, z_slots), mode="drop")
         return u, (choice, z_next, jnp.sum(iterations), wanted)
-
-    def fixed_energy(self, q, z, choice):
-        """U(q) with the internal variables and the candidate of every element held (the lagged
-        scheme's potential between updates: smooth in q, its exact gradient is the force)."""
-        beam, n = self.beam, self.beam.mesh.elements
-        nodal = beam.assemble(q)
-        dofs = jnp.stack([nodal[:-1], nodal[1:]], axis=1)
-        index = jnp.nonzero(choice == BOUNDARY, size=self.slots, fill_value=n)[0]
-        safe_index = jnp.minimum(index, n - 1)
-        e_smooth = jax.vmap(lambda e: _plain_energy(beam, e, False))(dofs)
-        e_rippled = jax.vmap(lambda e: _plain_energy(beam, e, True))(dofs)
-        e_slots = jax.vmap(lambda e, z: _boundary_energy(beam, e, z))(dofs[safe_index], z[safe_index])
-        e_boundary = jnp.zeros(n).at[index].set(e_slots, mode="drop")
-        return jnp.sum(
-            jnp.where(choice == SMOOTH, e_smooth, jnp.where(choice == RIPPLED, e_rippled, e_boundary))
-        )
 
     def force(self, q, z, choice=None):
         (u, aux), g = jax.value_and_grad(self.energy, has_aux=True)(q, z, choice)
