@@ -36,7 +36,7 @@ from jaxtyping import Array
 
 from .banded import FACTORISATIONS, BlockTridiagonal
 from .layout import NodalLayout
-from .system import AbstractMechanicalSolver, MechanicalSystem, State, system_of
+from .system import AbstractMechanicalSolver, MechanicalSystem, State, system_of, traced_once
 
 
 class _Residual(eqx.Module):
@@ -91,6 +91,7 @@ class ImplicitMidpoint(AbstractMechanicalSolver):
         v = system_of(terms).velocity(y0.p)
         return (v, v), jnp.array(0)
 
+    @traced_once
     def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
         system = system_of(terms)
         layout = NodalLayout(system.beam)

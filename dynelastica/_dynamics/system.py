@@ -174,6 +174,25 @@ class AbstractMechanicalSolver(diffrax.AbstractSolver):
         return terms.vf(t0, y0, args)
 
 
+def traced_once(step):
+    """A solver's ``step`` method, traced once per structure however often diffrax traces it.
+
+    diffrax traces ``solver.step`` four times per compiled solve: for the dense-output structure
+    (an event needs it), twice in ``eval_shape`` of the loop body (the second because the result is
+    traced) and once for the loop itself. Through a nested jit the step's jaxpr is built once and
+    reused by the others; the compiled program computes the same numbers (XLA inlines the call;
+    checked bit for bit on Verlet and implicit runs of three laws). Measured, first run of a
+    3-element beam with its compilation: implicit, energetic law 11.1 s → 7.0 s (tracing 4.9 s →
+    1.7 s), frictional 14.7 s → 10.8 s; Verlet, energetic 3.6 s → 3.0 s."""
+    jitted = eqx.filter_jit(step)
+
+    def traced(self, terms, t0, t1, y0, args, solver_state, made_jump):
+        return jitted(self, terms, t0, t1, y0, args, solver_state, made_jump)
+
+    traced.__name__, traced.__qualname__, traced.__doc__ = step.__name__, step.__qualname__, step.__doc__
+    return traced
+
+
 def system_of(terms) -> MechanicalSystem:
     """The :class:`MechanicalSystem` inside the (wrapped) term a solver receives."""
     # diffeqsolve wraps the term (to handle the direction of time); integration here is forward.

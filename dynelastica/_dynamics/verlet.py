@@ -25,7 +25,7 @@ from __future__ import annotations
 import diffrax
 import jax.numpy as jnp
 
-from .system import AbstractMechanicalSolver, State, system_of
+from .system import AbstractMechanicalSolver, State, system_of, traced_once
 
 
 class VelocityVerlet(AbstractMechanicalSolver):
@@ -35,6 +35,7 @@ class VelocityVerlet(AbstractMechanicalSolver):
         system = system_of(terms)
         return (system.internal_force(y0.q, y0.phase), system.external_force(t0, y0.q), system.velocity(y0.p))
 
+    @traced_once
     def step(self, terms, t0, t1, y0: State, args, solver_state, made_jump):
         system = system_of(terms)
         internal0, external0, velocity0 = solver_state
