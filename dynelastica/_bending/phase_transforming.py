@@ -211,18 +211,23 @@ class PhaseTransformingBending(AbstractBendingLaw):
         lo, hi = self.min_rippled_moment * (1 - 1e-9), self.max_smooth_moment * (1 + 1e-9)
         target = jnp.clip(force, self.min_driving_force, self.max_driving_force)
 
-        def residual(m, args):
-            return (
-                self.smooth_well_energy(m) - self.rippled_well_energy(m) - target
-            ) / self.max_driving_force
-
         solver = optx.Bisection(rtol=1e-15, atol=1e-15 * hi, expand_if_necessary=False)
         sol = optx.root_find(
-            residual,
+            _driving_force_residual,
             solver,
             jnp.asarray(0.5 * (lo + hi)),
+            args=(self, target),
             options=dict(lower=lo, upper=hi),
             max_steps=256,
             throw=False,
         )
         return sol.value
+
+
+def _driving_force_residual(m, args):
+    """(f(m) − target)/f_M for :meth:`PhaseTransformingBending.moment_at_driving_force`. A module-level
+    function with the law in ``args``, so that optimistix's compiled root find is reused: a closure
+    is a new static argument each call, and every material built compiled it again (~0.3 s; 74
+    compilations in two test modules)."""
+    law, target = args
+    return (law.smooth_well_energy(m) - law.rippled_well_energy(m) - target) / law.max_driving_force
