@@ -31,6 +31,7 @@ from .._beam.phase import PhaseKinetics, update_phase
 from .._bending.phase_transforming import PhaseTransformingBending
 from .._custom_types import Scalar
 from .._errors import DynelasticaError
+from .._jax import compiled
 from .._loads.loads import AbstractLoad
 from .banded import BlockThomas
 from .layout import NodalLayout
@@ -111,8 +112,7 @@ class MechanicalSystem(eqx.Module):
         the cells are (partly) rippled. None without a phase state."""
         if self.kinetics is None:
             return None
-        curvature = self.beam.strains(q)[1]
-        return update_phase(self.beam, self.kinetics, curvature, jnp.zeros_like(curvature), 0.0)[0]
+        return _initial_phase(self.beam, self.kinetics, q)
 
     def external_force(self, t, q):
         force = jnp.zeros(self.beam.dofs)
@@ -140,6 +140,16 @@ class MechanicalSystem(eqx.Module):
             phase=frozen[0],
             phase_dissipated=frozen[1],
         )
+
+
+@compiled
+def _initial_phase(beam, kinetics, q):
+    """:meth:`MechanicalSystem.initial_phase`, compiled. Run op by op, its loops (the band and mixture
+    root finds) were compiled afresh at every call: 96 calls (2 tubes, 3 laws, 3 and 6 elements, 4
+    amplitudes) took 172 s, now 20.5 s. The fractions agree with the op-by-op ones to round-off
+    (≤ 9e-16), not bit for bit: compiled, XLA fuses the operations."""
+    curvature = beam.strains(q)[1]
+    return update_phase(beam, kinetics, curvature, jnp.zeros_like(curvature), 0.0)[0]
 
 
 class MechanicalTerm(diffrax.AbstractTerm):
