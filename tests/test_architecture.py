@@ -185,3 +185,29 @@ def test_modules_stay_small():
         if (n := len(p.read_text().splitlines())) > 400
     ]
     assert not big, "modules over 400 lines: " + ", ".join(big)
+
+
+def _function_lengths(tree: ast.AST):
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            body = node.body
+            docstring = (
+                body[0].end_lineno - body[0].lineno + 1
+                if isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                else 0
+            )
+            yield node, node.end_lineno - node.lineno + 1, docstring
+
+
+def test_functions_stay_short():
+    """No function over 60 lines, except where a ``# long:`` comment just above it says why; even
+    then its code, without the docstring, stays within 60 lines."""
+    long = []
+    for name, path in MODULES.items():
+        lines = path.read_text().splitlines()
+        for node, length, docstring in _function_lengths(ast.parse("\n".join(lines))):
+            first = min([node.lineno, *(d.lineno for d in node.decorator_list)])
+            why = first >= 2 and lines[first - 2].lstrip().startswith("# long:")
+            if length > 60 and not why or length - docstring > 60:
+                long.append(f"{name}.{node.name} ({length} lines, docstring {docstring})")
+    assert not long, "functions over 60 lines: " + ", ".join(long)

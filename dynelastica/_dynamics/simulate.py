@@ -92,6 +92,7 @@ def _checked_arguments(system: MechanicalSystem, y0: State, duration, solver, dt
     return solver, dt
 
 
+# long: over 60 lines only with its docstring, which documents every argument (tests/test_architecture.py)
 def simulate(
     system: MechanicalSystem,
     y0: State,

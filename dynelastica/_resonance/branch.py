@@ -323,6 +323,7 @@ def _result(problem: _Shooting, points, leaps, scale, stop, attempts, wall_time)
     )
 
 
+# long: over 60 lines only with its docstring, which documents every argument (tests/test_architecture.py)
 def branch(
     system: MechanicalSystem,
     start,

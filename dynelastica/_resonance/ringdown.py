@@ -168,6 +168,7 @@ def ring_down_tubes(systems, amplitudes, *, periods: float = 8.0, cycles: int = 
     return ring_down_lanes(systems, [amplitudes] * len(systems), periods=periods, cycles=cycles)
 
 
+# long: over 60 lines only with its docstring, which documents every argument (tests/test_architecture.py)
 def ring_down_lanes(
     systems,
     amplitudes,

@@ -286,6 +286,7 @@ def _measured(up: _Run, down: _Run, grid_points: int) -> dict:
     )
 
 
+# long: over 60 lines only with its docstring, which documents every argument (tests/test_architecture.py)
 def driven_sweep(
     system: MechanicalSystem,
     y0: State,

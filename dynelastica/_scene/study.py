@@ -190,6 +190,49 @@ def _combinations(axes: list[StudyAxis], combine: str) -> list[tuple]:
     return list(zip(*(axis.values for axis in axes), strict=True))
 
 
+def _run_options(options: dict) -> tuple[str, int, int, str | None]:
+    """The [study] table's run options: combine, batch_size, workers, scheduler (validated)."""
+    combine = options.get("combine", "product")
+    if combine not in ("product", "zip"):
+        raise SceneError(f"study.combine must be 'product' or 'zip'; got {combine!r}")
+    batch_size = _integer(options, "batch_size", "study", DEFAULT_BATCH_SIZE)
+    workers = _integer(options, "workers", "study", 2)
+    scheduler = options.get("scheduler")
+    if scheduler is not None and (not isinstance(scheduler, str) or not scheduler):
+        raise SceneError(
+            f"study.scheduler must be 'local' (a Dask LocalCluster) or a scheduler address; got {scheduler!r}"
+        )
+    return combine, batch_size, workers, scheduler
+
+
+def _lanes(base: dict, axes: list[StudyAxis], combine: str, title: str, source: str):
+    """Every lane as a parsed scene (``base`` with its axes' values set), and its coordinates; two
+    lanes that are the same scene are a :class:`SceneError`."""
+    keys = [axis.key for axis in axes]
+    lanes, coordinates = [], []
+    for k, values in enumerate(_combinations(axes, combine)):
+        lane = copy.deepcopy(base)
+        coords = dict(zip(keys, values, strict=True))
+        for key, value in coords.items():
+            _set(lane, key, value)
+        label = ", ".join(f"{key}={_short(v)}" for key, v in coords.items())
+        lane["title"] = f"{title} [{label}]" if title else label
+        try:
+            lanes.append(parse_scene(lane, source=f"{source}, lane {k}"))
+        except DynelasticaError as error:
+            raise SceneError(f"{source}: study lane {k} ({label}): {error}") from None
+        coordinates.append(coords)
+    seen: dict[str, int] = {}
+    for k, lane in enumerate(lanes):
+        if lane.text in seen:
+            raise SceneError(
+                f"{source}: study lanes {seen[lane.text]} and {k} are the same scene "
+                f"({', '.join(f'{key}={_short(v)}' for key, v in coordinates[k].items())}): an axis repeats a value"
+            )
+        seen[lane.text] = k
+    return lanes, coordinates
+
+
 def parse_study(scene: str | Mapping[str, Any], *, source: str = "<study>") -> Study:
     """Validate a study scene (TOML text or a dict of its tables): its axes, and every lane as a
     scene. Raises :class:`SceneError` naming the field (and the lane, for an error in one lane)."""
@@ -212,17 +255,7 @@ def parse_study(scene: str | Mapping[str, Any], *, source: str = "<study>") -> S
         if is_study(str(data.get("problem")))
         else {}
     )
-    options = {k: table.pop(k) for k in RUN_KEYS if k in table}
-    combine = options.get("combine", "product")
-    if combine not in ("product", "zip"):
-        raise SceneError(f"study.combine must be 'product' or 'zip'; got {combine!r}")
-    batch_size = _integer(options, "batch_size", "study", DEFAULT_BATCH_SIZE)
-    workers = _integer(options, "workers", "study", 2)
-    scheduler = options.get("scheduler")
-    if scheduler is not None and (not isinstance(scheduler, str) or not scheduler):
-        raise SceneError(
-            f"study.scheduler must be 'local' (a Dask LocalCluster) or a scheduler address; got {scheduler!r}"
-        )
+    combine, batch_size, workers, scheduler = _run_options({k: table.pop(k) for k in RUN_KEYS if k in table})
     axes = _axes(table)
     if not axes:
         raise SceneError(f"{source}: [study] gives no axes (e.g. geometry.length = [150.0, 200.0])")
@@ -234,27 +267,7 @@ def parse_study(scene: str | Mapping[str, Any], *, source: str = "<study>") -> S
     if own:
         base["study"] = own
     title = str(data.get("title", ""))
-    lanes, coordinates = [], []
-    for k, values in enumerate(_combinations(axes, combine)):
-        lane = copy.deepcopy(base)
-        coords = dict(zip(keys, values, strict=True))
-        for key, value in coords.items():
-            _set(lane, key, value)
-        label = ", ".join(f"{key}={_short(v)}" for key, v in coords.items())
-        lane["title"] = f"{title} [{label}]" if title else label
-        try:
-            lanes.append(parse_scene(lane, source=f"{source}, lane {k}"))
-        except DynelasticaError as error:
-            raise SceneError(f"{source}: study lane {k} ({label}): {error}") from None
-        coordinates.append(coords)
-    seen: dict[str, int] = {}
-    for k, lane in enumerate(lanes):
-        if lane.text in seen:
-            raise SceneError(
-                f"{source}: study lanes {seen[lane.text]} and {k} are the same scene "
-                f"({', '.join(f'{key}={_short(v)}' for key, v in coordinates[k].items())}): an axis repeats a value"
-            )
-        seen[lane.text] = k
+    lanes, coordinates = _lanes(base, axes, combine, title, source)
     return Study(
         text=text,
         title=title,

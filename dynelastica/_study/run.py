@@ -104,6 +104,38 @@ def _resumed(path: pathlib.Path, study: Study, results, statuses, messages) -> s
     return found
 
 
+def _record(outcomes, results, statuses, messages, bar, callback, checkpoint) -> bool:
+    """Record a unit's lane outcomes, checkpoint the file, advance the bar and call ``callback``;
+    False when a lane was stopped by Ctrl-C (it is not recorded: it stays pending)."""
+    go_on = True
+    for o in outcomes:
+        if o.status == Status.INTERRUPTED:
+            go_on = False
+            continue
+        results[o.lane], statuses[o.lane], messages[o.lane] = o.result, o.status, o.message
+    checkpoint(outcomes)
+    bar.update(len(outcomes))
+    for o in outcomes:
+        if callback is not None and statuses[o.lane] is not None:
+            callback(o.lane, o.status)
+    return go_on
+
+
+def _run_arguments(study, scheduler, workers, devices) -> tuple[str | None, int, int]:
+    """solve_study's arguments checked, with the study's own scheduler and workers as defaults."""
+    if not isinstance(study, Study):
+        raise DynelasticaError(
+            f"solve_study needs a Study (from parse_study or load_study); got {type(study).__name__}"
+        )
+    scheduler = study.scheduler if scheduler is None else scheduler
+    workers = study.workers if workers is None else workers
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise DynelasticaError(f"workers must be an integer >= 1; got {workers!r}")
+    devices = len(jax.devices()) if devices is None else check_devices(devices)
+    return scheduler, workers, devices
+
+
+# long: over 60 lines only with its docstring, which documents every argument (tests/test_architecture.py)
 def solve_study(
     study: Study,
     path: str | os.PathLike | None = None,
@@ -131,15 +163,7 @@ def solve_study(
 
     ``callback(lane, status)`` is called after each lane is recorded (and checkpointed).
     """
-    if not isinstance(study, Study):
-        raise DynelasticaError(
-            f"solve_study needs a Study (from parse_study or load_study); got {type(study).__name__}"
-        )
-    scheduler = study.scheduler if scheduler is None else scheduler
-    workers = study.workers if workers is None else workers
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise DynelasticaError(f"workers must be an integer >= 1; got {workers!r}")
-    devices = len(jax.devices()) if devices is None else check_devices(devices)
+    scheduler, workers, devices = _run_arguments(study, scheduler, workers, devices)
     n = len(study)
     results, statuses, messages = [None] * n, [None] * n, [""] * n
     written: set[int] = set()
@@ -155,6 +179,11 @@ def solve_study(
         wall = time.perf_counter() - start
         return StudyRun(study, tuple(results), tuple(statuses), tuple(messages), wall, status, message)
 
+    def checkpoint(outcomes: list[LaneOutcome]) -> None:
+        if path is not None:
+            save_study(current(), path, copy_lanes=written)
+            written.update(o.lane for o in outcomes if statuses[o.lane] is not None)
+
     todo = [k for k in range(n) if statuses[k] is None]
     from tqdm.auto import tqdm
 
@@ -168,20 +197,7 @@ def solve_study(
                     stream = _on_dask(stack.enter_context(_dask_client(scheduler, workers)), units, study)
                     stack.enter_context(contextlib.closing(stream))  # cancel before the client closes
                 for outcomes in stream:
-                    stop = False
-                    for o in outcomes:
-                        if o.status == Status.INTERRUPTED:  # a lane stopped by Ctrl-C: not recorded
-                            stop = True
-                            continue
-                        results[o.lane], statuses[o.lane], messages[o.lane] = o.result, o.status, o.message
-                    if path is not None:
-                        save_study(current(), path, copy_lanes=written)
-                        written |= {o.lane for o in outcomes if statuses[o.lane] is not None}
-                    bar.update(len(outcomes))
-                    for o in outcomes:
-                        if callback is not None and statuses[o.lane] is not None:
-                            callback(o.lane, o.status)
-                    if stop:
+                    if not _record(outcomes, results, statuses, messages, bar, callback, checkpoint):
                         raise KeyboardInterrupt
         except KeyboardInterrupt:
             pass
