@@ -118,4 +118,6 @@ def compiled(function):
     traced.__name__ = getattr(function, "__name__", "compiled")
     traced.__qualname__ = getattr(function, "__qualname__", traced.__name__)
     traced.__doc__ = getattr(function, "__doc__", None)
-    return eqx.filter_jit(traced)
+    from ._exported import ExportedEntry
+
+    return ExportedEntry(eqx.filter_jit(traced), traced, function)

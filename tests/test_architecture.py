@@ -18,6 +18,7 @@ LAYERS = {
     "dynelastica._errors": 0,
     "dynelastica._status": 0,
     "dynelastica._jax": 0,
+    "dynelastica._exported": 0,
     "dynelastica._settings": 0,
     "dynelastica._custom_types": 0,
     "dynelastica._numerics": 0,

@@ -231,7 +231,7 @@ def ring_down_lanes(
     if devices == 1:
         t, tips = _batched_runs(*args, True)
     else:
-        t, tips = _sharded_runs(*args, devices)
+        t, tips = _sharded_runs(*_placed(args[:4], devices), saves, devices)
     t, tips = np.asarray(t)[:used], np.asarray(tips)[:used]
     wall = time.perf_counter() - start
     cycles = [cycles] * len(systems) if isinstance(cycles, int) else list(cycles)
@@ -241,6 +241,17 @@ def ring_down_lanes(
         curves.append(_curves_of(t[take], tips[take], omega1, dissipative(system), c, wall))
         first += n
     return curves
+
+
+def _placed(rows, devices: int):
+    """Every array of ``rows`` split over the first ``devices`` devices by its leading axis, as
+    :func:`_sharded_runs` splits them: its program then does not depend on where the inputs were
+    (committed to one device, as the outputs of an exported entry point are, or not: measured, its
+    numbers differed in the last bits between the two)."""
+    mesh = jax.sharding.Mesh(np.asarray(jax.devices()[:devices]), ("rows",))
+    split = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("rows"))
+    arrays, rest = eqx.partition(rows, eqx.is_array)
+    return eqx.combine(jax.device_put(arrays, split), rest)
 
 
 @compiled
