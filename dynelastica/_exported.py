@@ -31,6 +31,7 @@ Off with the persistent cache (``DYNELASTICA_CACHE=off``): the export needs a fo
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import hashlib
 import importlib.metadata
@@ -49,7 +50,7 @@ import jax
 
 #: subfolder of the compilation cache folder that holds the exports
 FOLDER = "exported"
-_FORMAT = 1  # bump when what is stored changes
+_FORMAT = 2  # bump when what is stored changes
 _PACKAGES = ("jax", "jaxlib", "numpy", "equinox", "diffrax", "optimistix", "lineax")
 
 
@@ -218,7 +219,7 @@ class ExportedEntry:
         if entry is NOT_EXPORTABLE:
             return self.jitted(*args, **kwargs)
         call, skeleton = entry
-        outputs = iter(call(*[leaves[k] for k in arrays]))
+        outputs = iter(call(*_committed([leaves[k] for k in arrays])))
         out_leaves, out_tree = jax.tree.flatten(skeleton, is_leaf=lambda x: isinstance(x, _Array))
         return jax.tree.unflatten(
             out_tree, [next(outputs) if isinstance(x, _Array) else x for x in out_leaves]
@@ -247,9 +248,12 @@ class ExportedEntry:
             exported = jax.export.export(jax.jit(flat))(*specs)
             if exported.nr_devices != 1:
                 raise _Unsupported("exported for several devices")
-            blob = pickle.dumps(
-                (exported.serialize(), pickle.dumps(holder["skeleton"], protocol=5)), protocol=5
+            weak = (
+                tuple(a.weak_type for a in exported.in_avals),
+                tuple(a.weak_type for a in exported.out_avals),
             )
+            skeleton = pickle.dumps(holder["skeleton"], protocol=5)
+            blob = pickle.dumps((exported.serialize(), skeleton, weak), protocol=5)
             entry = _entry(blob)
         except Exception as error:  # noqa: BLE001 - not exportable (a host callback, an unpicklable output)
             _NOT_EXPORTED[self.identity.decode()] = f"{type(error).__name__}: {error}"[:300]
@@ -261,9 +265,28 @@ class ExportedEntry:
         return entry
 
 
+def _committed(arrays: list) -> list:
+    """The arrays committed to a device (the default one, for those that are not yet). An exported
+    call returns committed arrays, and its compiled code depends on whether its inputs are: a chunked
+    run, which passes one call's outputs to the next, compiled twice (measured: 4 XLA compilations,
+    18.6 s, against filter_jit's 2 and 8.3 s) until every input was committed alike."""
+    chosen = jax.config.jax_default_device  # a Device, a platform name or None
+    device = chosen if isinstance(chosen, jax.Device) else jax.devices(chosen)[0]
+    return [x if getattr(x, "committed", False) else jax.device_put(x, device) for x in arrays]
+
+
 def _entry(blob: bytes):
-    serialized, skeleton = pickle.loads(blob)
+    serialized, skeleton, (weak_in, weak_out) = pickle.loads(blob)
     exported = jax.export.deserialize(serialized)
+    # serialisation drops the weak types of the avals; put them back, so that an output is weakly
+    # typed exactly where filter_jit's is (a chunked run passes its outputs to the next chunk, and a
+    # weak type changed there was a new key at every chunk: measured, 4 exports and 35 s of XLA where
+    # filter_jit compiled twice in 16 s)
+    exported = dataclasses.replace(
+        exported,
+        in_avals=tuple(a.update(weak_type=w) for a, w in zip(exported.in_avals, weak_in, strict=True)),
+        out_avals=tuple(a.update(weak_type=w) for a, w in zip(exported.out_avals, weak_out, strict=True)),
+    )
     return jax.jit(exported.call), pickle.loads(skeleton)
 
 
