@@ -129,18 +129,22 @@ def _source_digest(module: str) -> bytes:
 
 
 @functools.cache
-def _environment() -> bytes:
-    versions = [importlib.metadata.version(p) for p in _PACKAGES]
+def _installation() -> tuple:
     devices = jax.devices()
+    versions = tuple(importlib.metadata.version(p) for p in _PACKAGES)
+    return _FORMAT, versions, jax.default_backend(), len(devices), devices[0].device_kind
+
+
+def _environment() -> bytes:
+    """The installation and the JAX settings that change what is traced (read at every call: a
+    setting may change between calls)."""
     settings = (
         jax.config.jax_enable_x64,
         jax.config.jax_numpy_rank_promotion,
         str(jax.config.jax_default_matmul_precision),
         os.environ.get("EQX_ON_ERROR", "raise"),
     )
-    return repr(
-        (_FORMAT, versions, jax.default_backend(), len(devices), devices[0].device_kind, settings)
-    ).encode()
+    return repr((_installation(), settings)).encode()
 
 
 def _key(identity: bytes, modules: set[str], static) -> str:
