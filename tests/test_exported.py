@@ -1,4 +1,4 @@
-"""Traced entry points kept between processes (dynelastica/_exported.py): the same numbers as
+"""Traced entry points kept between processes (dynelastica/_exported/): the same numbers as
 ``filter_jit``, one stored export per key, never one for another key, and a fresh process that
 loads it instead of tracing."""
 
@@ -116,21 +116,48 @@ def _apply(law, x):
     return law.apply(x)
 
 
-def test_an_edited_law_file_is_a_new_key(store, tmp_path, monkeypatch):
+def test_user_sources_key_the_export(store, tmp_path, monkeypatch):
+    """A user's law file and the helper it imports are in the key; a file changed after the process
+    started is not exported at all (the code running may be older than the file)."""
     import importlib
+    import os
     import sys
 
-    module = tmp_path / "user_law_for_export.py"
-    source = (
-        "import equinox as eqx\n\nclass Law(eqx.Module):\n    def apply(self, x):\n        return x * {}\n"
+    helper, law = tmp_path / "user_helper_for_export.py", tmp_path / "user_law_for_export.py"
+    helper.write_text("FACTOR = 2.0\n")
+    law.write_text(
+        "import equinox as eqx\nimport user_helper_for_export as h\n\n\n"
+        "class Law(eqx.Module):\n    def apply(self, x):\n        return x * h.FACTOR\n"
     )
-    module.write_text(source.format("2.0"))
+    before = _exported._STARTED - 100.0  # as if both existed before the process started
+    for f in (helper, law):
+        os.utime(f, (before, before))
     monkeypatch.syspath_prepend(str(tmp_path))
-    law = importlib.import_module("user_law_for_export")
+    try:
+        module = importlib.import_module("user_law_for_export")
+        x = jnp.arange(3.0)
+        np.testing.assert_array_equal(_apply(module.Law(), x), 2.0 * x)
+        assert len(list(store.glob("*.bin"))) == 1
+        helper.write_text("FACTOR = 30.0\n")  # the helper edited before another process started
+        os.utime(helper, (before + 1.0, before + 1.0))
+        importlib.reload(sys.modules["user_helper_for_export"])
+        np.testing.assert_array_equal(_apply(module.Law(), x), 30.0 * x)
+        assert len(list(store.glob("*.bin"))) == 2  # a new key, not the stored export
+        helper.write_text("FACTOR = 7.0\n")  # edited while this process runs: not exported
+        importlib.reload(sys.modules["user_helper_for_export"])
+        np.testing.assert_array_equal(_apply(module.Law(), x), 7.0 * x)
+        assert len(list(store.glob("*.bin"))) == 2
+    finally:
+        sys.modules.pop("user_law_for_export", None)
+        sys.modules.pop("user_helper_for_export", None)
+
+
+_double = compiled(lambda x: x * 2.0)
+_triple = compiled(lambda x: x * 3.0)
+
+
+def test_two_functions_of_one_name_are_never_exported(store):
     x = jnp.arange(3.0)
-    np.testing.assert_array_equal(_apply(law.Law(), x), 2.0 * x)
-    module.write_text(source.format("30.0"))  # the user edits the file and reloads it
-    law = importlib.reload(law)
-    np.testing.assert_array_equal(_apply(law.Law(), x), 30.0 * x)
-    assert len(list(store.glob("*.bin"))) == 2
-    sys.modules.pop("user_law_for_export")
+    np.testing.assert_array_equal(_double(x), 2.0 * x)
+    np.testing.assert_array_equal(_triple(x), 3.0 * x)  # not the lambda above's export
+    assert not list(store.glob("*.bin"))

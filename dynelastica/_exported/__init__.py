@@ -9,21 +9,31 @@ StableHLO and serialised into the cache folder, next to the compiled code) and, 
 called through that export: the first process traces it once (as ``filter_jit`` would) and later
 processes deserialise it instead.
 
-What makes two calls the same entry point is the key: the function's module and name; every
-non-array argument, by its pickle (content, not identity: a float to the last bit, a law's fields,
-a function by its module and name); every array argument's shape, dtype and weak type; the source of
-dynelastica and kinetics and of any other module that defines an object in the arguments (a user's
-law file); the versions of JAX, jaxlib, equinox, diffrax, optimistix and lineax; the backend, its
-device count and the JAX settings that change tracing. An argument that cannot be pickled (a lambda,
-a closure) or whose module has no source file makes the call an ordinary ``filter_jit`` one, as does a
-call inside another trace (its arguments are tracers) and any function that cannot be exported
-(the first failure is remembered for the process). The outputs' non-array parts are stored with the
-export, pickled, and rebuilt around the arrays it returns.
+What makes two calls the same entry point is the key:
+- the function, by its module and name (only a module-level function that its module and name lead
+  back to: two lambdas, or a function defined twice under one name, are never exported);
+- every non-array argument by its pickle (content, not identity: a float to the last bit, a law's
+  fields, a function by its module and name), and every array argument's shape, dtype and weak type;
+- the sources of dynelastica and kinetics (as imported) and, where an argument's object comes from a
+  user's module (a law file), of every user module loaded (the helpers it imports too);
+- the versions of JAX, jaxlib, NumPy, equinox, diffrax, optimistix and lineax, the backend and its
+  device count, JAX's trace context (the settings ``jit`` keys its own cache on) and equinox's error
+  mode.
+
+A call is an ordinary ``filter_jit`` one when an argument cannot be pickled (a closure) or comes from
+a module without a source file (a notebook cell), when a source file changed after the process
+started (the code running may be older than the file), inside another trace, with inputs committed
+to several devices, and for a function that cannot be exported or that warns while it is traced (an
+empty file then tells later processes not to try). Not keyed: module-level state that code reads
+at trace time and that a program changes while it runs (a constant reassigned); the library has
+none, and its entry points depend only on their arguments. The outputs' non-array parts are stored
+with the export, pickled, and rebuilt around the arrays it returns.
 
 The numbers are those of ``filter_jit`` (bitwise: the main job's file, tests/test_exported.py). One
-difference: the arrays an exported call returns are committed to the default device (``filter_jit``'s
-are not), which matters only to code that spreads work over several devices; the sharded ring-down
-places its rows on its devices itself (``_resonance/ringdown.py``, ``_placed``).
+difference: the arrays an exported call returns are committed to a device (``filter_jit``'s are
+not), which matters only to code that spreads work over several devices; the sharded ring-down
+places its rows on its devices itself (``_resonance/ringdown.py``, ``_placed``). Inputs are
+committed alike before a call, to the device of those already committed, else the default one.
 
 Off with the persistent cache (``DYNELASTICA_CACHE=off``): the export needs a folder to live in.
 """
@@ -32,135 +42,24 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import functools
-import hashlib
-import importlib.metadata
-import importlib.util
 import inspect
-import io
 import os
 import pathlib
 import pickle
 import sys
 import tempfile
 import types
+import warnings
 
 import equinox as eqx
 import jax
 
+from .key import _STARTED, _Array, _key, _Unsupported
+
+__all__ = ["FOLDER", "NOT_EXPORTABLE", "ExportedEntry", "_STARTED"]
+
 #: subfolder of the compilation cache folder that holds the exports
 FOLDER = "exported"
-_FORMAT = 2  # bump when what is stored changes
-_PACKAGES = ("jax", "jaxlib", "numpy", "equinox", "diffrax", "optimistix", "lineax")
-
-
-class _Array:
-    """An array argument in a key or an output skeleton: its shape, dtype and weak type only."""
-
-    __slots__ = ("shape", "dtype", "weak")
-
-    def __init__(self, x):
-        self.shape, self.dtype = tuple(x.shape), str(x.dtype)
-        self.weak = bool(getattr(getattr(x, "aval", None), "weak_type", False))
-
-    def __reduce__(self):
-        return (_spec, (self.shape, self.dtype, self.weak))
-
-
-def _spec(shape, dtype, weak):
-    spec = _Array.__new__(_Array)
-    spec.shape, spec.dtype, spec.weak = shape, dtype, weak
-    return spec
-
-
-class _Unsupported(Exception):
-    pass
-
-
-class _KeyPickler(pickle.Pickler):
-    """Pickles a call's non-array arguments and notes the module of every class and function in
-    them, whose source then goes into the key."""
-
-    def __init__(self, file):
-        super().__init__(file, protocol=5)
-        self.modules: set[str] = set()
-
-    def reducer_override(self, obj):
-        module = getattr(obj, "__module__", None) if isinstance(obj, type) else type(obj).__module__
-        if callable(obj) and not isinstance(obj, type):
-            module = getattr(obj, "__module__", module)
-        if module:
-            self.modules.add(module)
-        return NotImplemented
-
-
-@functools.cache
-def _package_digest(top: str) -> bytes:
-    """Every .py file of dynelastica or kinetics, whose functions the traced code calls without their
-    being arguments (read once per process)."""
-    spec = importlib.util.find_spec(top)  # found without importing it (kinetics may not be)
-    root = pathlib.Path(spec.origin).parent
-    digest = hashlib.sha256()
-    for p in sorted(root.rglob("*.py")):
-        digest.update(str(p.relative_to(root)).encode() + b"\0" + p.read_bytes())
-    return digest.digest()
-
-
-@functools.cache
-def _file_digest(path: str, mtime_ns: int, size: int) -> bytes:
-    return hashlib.sha256(pathlib.Path(path).read_bytes()).digest()
-
-
-def _source_digest(module: str) -> bytes:
-    """The digest of the source that defines ``module``'s objects: its package's for dynelastica and
-    kinetics, else its file's (read again whenever the file changes, so an edited and reloaded law
-    file of a user's is a new key)."""
-    top = module.split(".")[0]
-    if top in ("dynelastica", "kinetics"):
-        return _package_digest(top)
-    file = getattr(sys.modules.get(module), "__file__", None)
-    if file is None:  # a notebook's __main__, a module made in memory: nothing to key its code by
-        raise _Unsupported(f"module {module} has no source file")
-    try:
-        stat = os.stat(file)
-        return _file_digest(file, stat.st_mtime_ns, stat.st_size)
-    except OSError as error:
-        raise _Unsupported(f"module {module}'s source cannot be read: {error}") from None
-
-
-@functools.cache
-def _installation() -> tuple:
-    devices = jax.devices()
-    versions = tuple(importlib.metadata.version(p) for p in _PACKAGES)
-    return _FORMAT, versions, jax.default_backend(), len(devices), devices[0].device_kind
-
-
-def _environment() -> bytes:
-    """The installation and the JAX settings that change what is traced (read at every call: a
-    setting may change between calls)."""
-    settings = (
-        jax.config.jax_enable_x64,
-        jax.config.jax_numpy_rank_promotion,
-        str(jax.config.jax_default_matmul_precision),
-        os.environ.get("EQX_ON_ERROR", "raise"),
-    )
-    return repr((_installation(), settings)).encode()
-
-
-def _key(identity: bytes, modules: set[str], static) -> str:
-    buffer = io.BytesIO()
-    pickler = _KeyPickler(buffer)
-    try:
-        pickler.dump((identity, static))
-    except (pickle.PicklingError, TypeError, AttributeError) as error:
-        raise _Unsupported(f"arguments cannot be pickled: {error}") from None
-    digest = hashlib.sha256(_environment())
-    digest.update(buffer.getvalue())
-    for module in sorted(pickler.modules | modules | {"dynelastica", "kinetics"}):
-        if module in sys.builtin_module_names:
-            continue
-        digest.update(module.encode() + _source_digest(module))
-    return digest.hexdigest()
 
 
 def _write(path: pathlib.Path, data: bytes) -> None:
@@ -191,6 +90,7 @@ class ExportedEntry:
             f"{module}.{qualname}".encode() if plain and module and "<locals>" not in qualname else None
         )
         self.modules = {module} if self.identity else set()
+        self.original, self.home, self.resolved = original, module, False
         for name in ("__module__", "__name__", "__qualname__", "__doc__"):
             if hasattr(original, name):
                 setattr(self, name, getattr(original, name))
@@ -200,18 +100,32 @@ class ExportedEntry:
     def __getattr__(self, name):  # lower, trace, …: as filter_jit's
         return getattr(self.__dict__["jitted"], name)
 
+    def _resolve(self) -> None:
+        """Keep the identity only if its module and name lead back to this entry point or to its
+        function: two functions of one name in a module (lambdas, a function defined again) would
+        otherwise share a key."""
+        target = sys.modules.get(self.home)
+        for part in self.original.__qualname__.split("."):
+            target = getattr(target, part, None)
+        if target is not self and target is not self.original:
+            self.identity = None
+        self.resolved = True
+
     def __call__(self, *args, **kwargs):
         folder = _folder()
+        if folder is not None and self.identity is not None and not self.resolved:
+            self._resolve()
         if folder is None or self.identity is None:
             return self.jitted(*args, **kwargs)
         leaves, treedef = jax.tree.flatten((args, kwargs))
         if any(isinstance(x, jax.core.Tracer) for x in leaves):
             return self.jitted(*args, **kwargs)
         arrays = [k for k, x in enumerate(leaves) if eqx.is_array(x)]
-        static = jax.tree.unflatten(treedef, [_Array(x) if eqx.is_array(x) else x for x in leaves])
-        try:
+        try:  # a custom pytree may refuse the specs in place of its arrays
+            static = jax.tree.unflatten(treedef, [_Array(x) if eqx.is_array(x) else x for x in leaves])
             key = _key(self.identity, self.modules, static)
-        except _Unsupported:
+            inputs = _committed([leaves[k] for k in arrays])
+        except Exception:  # noqa: BLE001 - _Unsupported, or a pytree that refuses specs: filter_jit
             return self.jitted(*args, **kwargs)
         entry = _LOADED.get(key)
         if entry is None:
@@ -223,7 +137,7 @@ class ExportedEntry:
         if entry is NOT_EXPORTABLE:
             return self.jitted(*args, **kwargs)
         call, skeleton = entry
-        outputs = iter(call(*_committed([leaves[k] for k in arrays])))
+        outputs = iter(call(*inputs))
         out_leaves, out_tree = jax.tree.flatten(skeleton, is_leaf=lambda x: isinstance(x, _Array))
         return jax.tree.unflatten(
             out_tree, [next(outputs) if isinstance(x, _Array) else x for x in out_leaves]
@@ -249,7 +163,11 @@ class ExportedEntry:
             for k in arrays
         ]
         try:
-            exported = jax.export.export(jax.jit(flat))(*specs)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                exported = jax.export.export(jax.jit(flat))(*specs)
+            if caught:  # left to filter_jit, which warns (again) as it traces, here and in every process
+                raise _Unsupported(f"warned while tracing: {caught[0].message}")
             if exported.nr_devices != 1:
                 raise _Unsupported("exported for several devices")
             weak = (
@@ -270,12 +188,22 @@ class ExportedEntry:
 
 
 def _committed(arrays: list) -> list:
-    """The arrays committed to a device (the default one, for those that are not yet). An exported
-    call returns committed arrays, and its compiled code depends on whether its inputs are: a chunked
-    run, which passes one call's outputs to the next, compiled twice (measured: 4 XLA compilations,
-    18.6 s, against filter_jit's 2 and 8.3 s) until every input was committed alike."""
-    chosen = jax.config.jax_default_device  # a Device, a platform name or None
-    device = chosen if isinstance(chosen, jax.Device) else jax.devices(chosen)[0]
+    """The arrays committed to one device: that of the committed ones, else the default device.
+    An exported call returns committed arrays, and its compiled code depends on whether its inputs
+    are: a chunked run, which passes one call's outputs to the next, compiled twice (measured: 4 XLA
+    compilations, 18.6 s, against filter_jit's 2 and 8.3 s) until every input was committed alike.
+    Inputs committed to several devices are _Unsupported (filter_jit decides)."""
+    devices = set()
+    for x in arrays:
+        if getattr(x, "committed", False):
+            devices |= set(x.sharding.device_set)
+    if len(devices) > 1:
+        raise _Unsupported("inputs committed to several devices")
+    if devices:
+        (device,) = devices
+    else:
+        chosen = jax.config.jax_default_device  # a Device, a platform name or None
+        device = chosen if isinstance(chosen, jax.Device) else jax.devices(chosen)[0]
     return [x if getattr(x, "committed", False) else jax.device_put(x, device) for x in arrays]
 
 
