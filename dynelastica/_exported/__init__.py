@@ -89,7 +89,6 @@ class ExportedEntry:
         self.identity = (
             f"{module}.{qualname}".encode() if plain and module and "<locals>" not in qualname else None
         )
-        self.modules = {module} if self.identity else set()
         self.original, self.home, self.resolved = original, module, False
         for name in ("__module__", "__name__", "__qualname__", "__doc__"):
             if hasattr(original, name):
@@ -123,7 +122,7 @@ class ExportedEntry:
         arrays = [k for k, x in enumerate(leaves) if eqx.is_array(x)]
         try:  # a custom pytree may refuse the specs in place of its arrays
             static = jax.tree.unflatten(treedef, [_Array(x) if eqx.is_array(x) else x for x in leaves])
-            key = _key(self.identity, self.modules, static)
+            key = _key(self.identity, {self.home}, static)
             inputs = _committed([leaves[k] for k in arrays])
         except Exception:  # noqa: BLE001 - _Unsupported, or a pytree that refuses specs: filter_jit
             return self.jitted(*args, **kwargs)
@@ -176,7 +175,7 @@ class ExportedEntry:
             )
             skeleton = pickle.dumps(holder["skeleton"], protocol=5)
             blob = pickle.dumps((exported.serialize(), skeleton, weak), protocol=5)
-            entry = _entry(blob)
+            entry = _entry(blob)  # the deserialised export, as later processes run it: the same bits
         except Exception as error:  # noqa: BLE001 - not exportable (a host callback, an unpicklable output)
             _NOT_EXPORTED[self.identity.decode()] = f"{type(error).__name__}: {error}"[:300]
             entry, blob = NOT_EXPORTABLE, b""  # the empty file tells later processes not to try

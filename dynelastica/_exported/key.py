@@ -53,11 +53,8 @@ class _KeyPickler(pickle.Pickler):
         self.modules: set[str] = set()
 
     def reducer_override(self, obj):
-        module = getattr(obj, "__module__", None) if isinstance(obj, type) else type(obj).__module__
-        if callable(obj) and not isinstance(obj, type):
-            module = getattr(obj, "__module__", module)
-        if module:
-            self.modules.add(module)
+        # an instance's class module, and a class's or function's own module
+        self.modules.update(m for m in (type(obj).__module__, getattr(obj, "__module__", None)) if m)
         return NotImplemented
 
 
@@ -66,20 +63,23 @@ _OURS = ("dynelastica", "kinetics")
 
 
 @functools.cache
-def _package_files(top: str) -> tuple[pathlib.Path, ...]:
+def _package_root(top: str) -> pathlib.Path:
     spec = importlib.util.find_spec(top)  # found without importing it (kinetics may not be)
-    root = pathlib.Path(spec.origin).parent
-    return tuple(sorted(root.rglob("*.py")))
+    return pathlib.Path(spec.origin).parent
+
+
+@functools.cache
+def _package_files(top: str) -> tuple[pathlib.Path, ...]:
+    return tuple(sorted(_package_root(top).rglob("*.py")))
 
 
 @functools.cache
 def _package_digest(top: str) -> bytes:
     """Every .py file of dynelastica or kinetics, whose functions the traced code calls without their
     being arguments. Taken when this module is imported (with the package), not at a later call."""
-    files = _package_files(top)
-    root = files[0].parent if files else pathlib.Path()
+    root = _package_root(top)
     digest = hashlib.sha256()
-    for p in files:
+    for p in _package_files(top):
         digest.update(str(p.relative_to(root.parent)).encode() + b"\0" + p.read_bytes())
     return digest.digest()
 
