@@ -247,3 +247,36 @@ def test_backbone_defaults_continue_where_the_harmonic_orbit_exists():
     assert bb.converged.all()
     assert np.all(np.diff(bb.angular_frequency) > 0)  # geometric hardening of the harmonic cantilever
     assert np.all(np.abs(bb.angular_frequency / bb.linear_angular_frequency - 1) < 1e-3)
+
+
+def test_stiffness_tangent_of_the_shooting_flow_is_the_autodiff_one():
+    """The flow map's Jacobian takes δF_int = −K δq from the element stiffness (a custom JVP); a
+    tangent in the beam's own parameters still reaches autodiff. Past rippling on the energetic beam,
+    where the relaxed energy is not quadratic."""
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    from dynelastica._resonance.shooting import _StiffnessTangent
+
+    system, shoot = problem("energetic")
+    amplitude = 1.3 * rippling_amplitude(system)
+    q = shoot.configuration(shoot.guess(amplitude), amplitude)
+    dq = jnp.sin(jnp.arange(q.size) + 1.0)
+    exact = jax.jvp(system.internal_force, (q,), (dq,))
+    tangent = jax.jvp(_StiffnessTangent(system).internal_force, (q,), (dq,))
+    assert jnp.max(jnp.abs(tangent[1])) > 0
+    np.testing.assert_allclose(tangent[0], exact[0], rtol=0, atol=1e-13 * jnp.max(jnp.abs(exact[0])))
+    # the assembled stiffness against the JVP: the same numbers to round-off (measured 4e-16)
+    np.testing.assert_allclose(tangent[1], exact[1], rtol=0, atol=1e-13 * jnp.max(jnp.abs(exact[1])))
+
+    def force(stiffness, wrap):
+        scaled = eqx.tree_at(lambda s: s.beam.bending.bending_stiffness, system, stiffness)
+        return (_StiffnessTangent(scaled) if wrap else scaled).internal_force(q)
+
+    k = system.beam.bending.bending_stiffness
+    by_parameter = [jax.jvp(functools.partial(force, wrap=wrap), (k,), (k,))[1] for wrap in (False, True)]
+    assert jnp.max(jnp.abs(by_parameter[0])) > 0
+    np.testing.assert_allclose(
+        by_parameter[1], by_parameter[0], rtol=0, atol=1e-13 * jnp.max(jnp.abs(by_parameter[0]))
+    )

@@ -174,6 +174,22 @@ class Beam(eqx.Module):
         density = self._point_energy_density(d1[..., 0], d1[..., 1], d2[..., 0], d2[..., 1])
         return self.mesh.element_length * jnp.sum(density * GAUSS_WEIGHTS[None, :])
 
+    def stiffness_product(self, q: Float[Array, " dofs"], dq: Float[Array, " dofs"], phase=None):
+        """K(q) δq, K the Hessian of the elastic energy on the free DOFs (the JVP of −F_int), from
+        :meth:`element_stiffness` by slicing (only node 0 holds fixed DOFs: no scatter).
+
+        Measured against ``jax.jvp`` of the force, 34 tangents at once (20-walled, 8 elements): 15
+        against 43 µs, the same numbers to round-off; with a one-hot assembly matrix 20 µs, with the
+        block-tridiagonal matvec of the implicit solver 50 µs."""
+        free0 = [i for i in range(4) if i not in self.fixed]
+        node0 = jnp.stack([dq[free0.index(i)] if i in free0 else jnp.zeros((), dq.dtype) for i in range(4)])
+        nodal = jnp.concatenate([node0[None], dq[len(free0) :].reshape(self.mesh.nodes - 1, 4)])
+        y = jnp.einsum(
+            "eij,ej->ei", self.element_stiffness(q, phase), jnp.concatenate([nodal[:-1], nodal[1:]], 1)
+        )
+        out = jnp.pad(y[:, :4], ((0, 1), (0, 0))) + jnp.pad(y[:, 4:], ((1, 0), (0, 0)))
+        return jnp.concatenate([out[0, np.array(free0, dtype=int)], out[1:].reshape(-1)])
+
     def element_stiffness(self, q: Float[Array, " dofs"], phase=None) -> Float[Array, "elements 8 8"]:
         """Per-element Hessians of the elastic energy at ``q`` over (node a DOFs, node b DOFs), nN/nm
         on positions (fixed DOFs included: the caller drops them); equal to ``jax.hessian`` of
