@@ -263,19 +263,23 @@ def test_stiffness_tangent_of_the_shooting_flow_is_the_autodiff_one():
     amplitude = 1.3 * rippling_amplitude(system)
     q = shoot.configuration(shoot.guess(amplitude), amplitude)
     dq = jnp.sin(jnp.arange(q.size) + 1.0)
-    exact = jax.jvp(system.internal_force, (q,), (dq,))
-    tangent = jax.jvp(_StiffnessTangent(system).internal_force, (q,), (dq,))
+
+    def force(stiffness, q, wrap):
+        scaled = eqx.tree_at(lambda s: s.beam.bending.bending_stiffness, system, stiffness)
+        return (_StiffnessTangent(scaled) if wrap else scaled).internal_force(q)
+
+    @jax.jit  # one compilation instead of the op-by-op tracing of two Hessians
+    def tangents(k, q, dq):
+        by_state = [jax.jvp(lambda q, w=wrap: force(k, q, w), (q,), (dq,)) for wrap in (False, True)]
+        by_parameter = [jax.jvp(lambda k, w=wrap: force(k, q, w), (k,), (k,))[1] for wrap in (False, True)]
+        return by_state, by_parameter
+
+    (exact, tangent), by_parameter = tangents(system.beam.bending.bending_stiffness, q, dq)
     assert jnp.max(jnp.abs(tangent[1])) > 0
     np.testing.assert_allclose(tangent[0], exact[0], rtol=0, atol=1e-13 * jnp.max(jnp.abs(exact[0])))
     # the assembled stiffness against the JVP: the same numbers to round-off (measured 4e-16)
     np.testing.assert_allclose(tangent[1], exact[1], rtol=0, atol=1e-13 * jnp.max(jnp.abs(exact[1])))
-
-    def force(stiffness, wrap):
-        scaled = eqx.tree_at(lambda s: s.beam.bending.bending_stiffness, system, stiffness)
-        return (_StiffnessTangent(scaled) if wrap else scaled).internal_force(q)
-
-    k = system.beam.bending.bending_stiffness
-    by_parameter = [jax.jvp(functools.partial(force, wrap=wrap), (k,), (k,))[1] for wrap in (False, True)]
+    # a tangent in the beam's own parameters: autodiff's
     assert jnp.max(jnp.abs(by_parameter[0])) > 0
     np.testing.assert_allclose(
         by_parameter[1], by_parameter[0], rtol=0, atol=1e-13 * jnp.max(jnp.abs(by_parameter[0]))
