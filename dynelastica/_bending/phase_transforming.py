@@ -8,6 +8,7 @@ import optimistix as optx
 
 from .._custom_types import Scalar, ScalarLike
 from .._errors import DynelasticaError, _concrete, check_open_interval, check_positive
+from .._jax import compiled
 from .._tube import Tube
 from .base import AbstractBendingLaw
 
@@ -206,22 +207,30 @@ class PhaseTransformingBending(AbstractBendingLaw):
         f is strictly increasing there (f' = κ_H − κ_L > 0), so bisection is exact to round-off;
         optimistix differentiates the root implicitly, so thresholds stay differentiable in B, C, a.
         """
-        # The bracket is widened by 1e-9 so that roots at its ends (f_m, f_M) are strictly inside;
-        # the branch formulas are smooth there.
-        lo, hi = self.min_rippled_moment * (1 - 1e-9), self.max_smooth_moment * (1 + 1e-9)
-        target = jnp.clip(force, self.min_driving_force, self.max_driving_force)
+        return _moment_at_driving_force(self, jnp.asarray(force, dtype=float))
 
-        solver = optx.Bisection(rtol=1e-15, atol=1e-15 * hi, expand_if_necessary=False)
-        sol = optx.root_find(
-            _driving_force_residual,
-            solver,
-            jnp.asarray(0.5 * (lo + hi)),
-            args=(self, target),
-            options=dict(lower=lo, upper=hi),
-            max_steps=256,
-            throw=False,
-        )
-        return sol.value
+
+@compiled
+def _moment_at_driving_force(law: PhaseTransformingBending, force):
+    """:meth:`PhaseTransformingBending.moment_at_driving_force`, one compiled entry point: optimistix's
+    bisection carries a host callback (its bracket check), so called op-by-op it was compiled anew in
+    every process, 0.5 s of each run's material (tracing, lowering, XLA; measured in the static
+    scene's second run); compiled with the checks as NaN it is cached and exported (_jax.compiled)."""
+    # The bracket is widened by 1e-9 so that roots at its ends (f_m, f_M) are strictly inside;
+    # the branch formulas are smooth there.
+    lo, hi = law.min_rippled_moment * (1 - 1e-9), law.max_smooth_moment * (1 + 1e-9)
+    target = jnp.clip(force, law.min_driving_force, law.max_driving_force)
+    solver = optx.Bisection(rtol=1e-15, atol=1e-15 * hi, expand_if_necessary=False)
+    sol = optx.root_find(
+        _driving_force_residual,
+        solver,
+        jnp.asarray(0.5 * (lo + hi)),
+        args=(law, target),
+        options=dict(lower=lo, upper=hi),
+        max_steps=256,
+        throw=False,
+    )
+    return sol.value
 
 
 def _driving_force_residual(m, args):
