@@ -1,8 +1,6 @@
 """``python -m dynelastica``: the command line (dynelastica/_cli.py)."""
 
-import sys
-
-from ._cli import main
+from ._cli import entry_point
 
 if __name__ == "__main__":
-    sys.exit(main())
+    entry_point()

@@ -34,6 +34,15 @@ def _default_scene_text() -> str:
 
 
 def _run(args) -> int:
+    if args.no_plot:
+        return _solve(args, None)
+    from ._plot.worker import FigureWorker  # started before JAX is imported: docs/api.md §6
+
+    with FigureWorker() as worker:
+        return _solve(args, worker)
+
+
+def _solve(args, worker) -> int:
     if args.no_cache:
         if "dynelastica._jax" in sys.modules:  # called in a process that already runs JAX
             from ._jax import set_compilation_cache
@@ -74,10 +83,8 @@ def _run(args) -> int:
         print(line)
     print(f"solved in {elapsed:.2f} s (including compilation)")
     print(f"wrote {out}")
-    if figures and not args.no_plot:
-        from ._plot import save_figures
-
-        for png in save_figures(out):
+    if figures and worker is not None:
+        for png in worker.draw(out):
             print(f"wrote {png}")
     if result.status != "complete":
         print(f"error: {result.status.value}: {result.message} (what was computed is saved)", file=sys.stderr)
@@ -144,5 +151,24 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_CODES[Status.INTERRUPTED]
 
 
+def entry_point() -> None:
+    """The ``dynelastica`` command and ``python -m dynelastica``: :func:`main`, then the exit handlers a
+    normal exit runs (logging, JAX's, weakref finalisers, multiprocessing's children), and the process
+    ends without tearing the interpreter down. That teardown (freeing JAX's modules and its XLA
+    client) took 0.3–0.4 s of every command (measured: the static scene's second run, 3.2 → 2.7 s
+    wall; a bare ``import jax`` script, 2.11 → 1.68 s); nothing it does is needed once every file is
+    closed. In a Python session, call :func:`main` instead."""
+    import atexit
+
+    code = main()
+    atexit._run_exitfuncs()  # the handlers of a normal exit (private, but in CPython since 3.0)
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):  # a closed pipe: leave it to a normal exit, which reports it
+        sys.exit(code)
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry_point()

@@ -1,5 +1,7 @@
 """The command line end to end: scene in, HDF5 (contract of docs/results.md) and PNGs out."""
 
+import pathlib
+
 import h5py
 import numpy as np
 import pytest
@@ -206,9 +208,34 @@ def test_persistent_compilation_cache_is_on_by_default_and_can_be_turned_off(tmp
         _python(COMPILE, tmp_path / "on", DYNELASTICA_CACHE=str(blocked / "cache"))
     scene = tmp_path / "tp.toml"
     scene.write_text(SCENE.replace("points = 10", "points = 2"))
-    run = ["-m", "dynelastica", "run", str(scene), "-o", str(tmp_path / "tp.h5"), "--no-plot", "--no-cache"]
-    assert "wrote" in _python(run, tmp_path / "cli")
-    assert not (tmp_path / "cli").exists()
+    run = ["-m", "dynelastica", "run", str(scene), "-o", str(tmp_path / "tp.h5"), "--no-cache"]
+    printed = _python(run, tmp_path / "cli")  # the command as users run it (_cli.entry_point)
+    assert not (tmp_path / "cli" / "dynelastica").exists()  # (matplotlib keeps its font list there)
+    # its output complete, to the last figure, before the process left without its teardown
+    pngs = [line.split()[-1] for line in printed.splitlines() if line.endswith(".png")]
+    assert len(pngs) == 3 and printed.endswith(pngs[-1])
+    assert all(pathlib.Path(p).stat().st_size > 5000 for p in pngs)
+
+
+def test_the_command_returns_its_exit_code(tmp_path):
+    import subprocess
+    import sys
+
+    scene = tmp_path / "bad.toml"
+    scene.write_text(SCENE.replace("20-walled", "25-walled"))
+    done = subprocess.run(
+        [sys.executable, "-m", "dynelastica", "run", str(scene)], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 2 and "tube.preset = '25-walled' is unknown" in done.stderr
+
+
+def test_material_thresholds_compile_without_host_callbacks():
+    """optimistix's bisection checks its bracket with a host callback: compiled as NaN it is cached."""
+    import dynelastica as d
+    from dynelastica._bending.phase_transforming import _moment_at_driving_force
+
+    law = d.material(d.Tube.from_preset("20-walled"), "energetic").bending
+    assert "callback" not in _moment_at_driving_force.lower(law, 0.0).as_text()
 
 
 def test_shooting_compiles_without_host_callbacks():

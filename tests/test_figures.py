@@ -301,3 +301,32 @@ def test_missing_path_points_are_marked(tmp_path: pathlib.Path) -> None:
 def test_importing_the_package_does_not_import_matplotlib() -> None:
     code = "import sys, dynelastica._plot; assert 'matplotlib' not in sys.modules, 'matplotlib imported'"
     subprocess.run([sys.executable, "-c", code], check=True, timeout=300)
+
+
+def test_the_figure_worker_writes_what_save_figures_writes(tmp_path: pathlib.Path) -> None:
+    """``dynelastica run`` draws in a second process (dynelastica/_plot/worker.py): the same files,
+    the same errors, and in-process drawing when that process is gone."""
+    from dynelastica._plot.worker import FigureWorker
+
+    source = _cantilever_file(tmp_path / "cycle.h5")
+    here = save_figures(source, tmp_path / "in-process")
+    with FigureWorker() as worker:
+        there = worker.draw(source)
+    assert [p.name for p in there] == [p.name for p in here] and len(here) == 3
+    for a, b in zip(here, there, strict=True):
+        assert a.read_bytes() == b.read_bytes()
+    with (
+        FigureWorker() as worker,
+        pytest.raises(DynelasticaError, match="not a dynelastica results file.*'problem'"),
+    ):
+        worker.draw(_not_results_hdf5(tmp_path))
+    with FigureWorker() as worker, pytest.raises(FileNotFoundError, match="absent.h5"):
+        worker.draw(tmp_path / "absent.h5")
+    gone = FigureWorker()
+    gone.process.kill()
+    gone.process.wait()
+    (tmp_path / "cycle_shape.png").unlink()
+    assert [p.name for p in gone.draw(source)] == [p.name for p in here]
+    assert (tmp_path / "cycle_shape.png").read_bytes() == here[-1].read_bytes()
+    with FigureWorker():  # never used: ended on exit
+        pass
