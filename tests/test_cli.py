@@ -177,6 +177,10 @@ def _python(code_or_args, cache_home, **env):
     environment = {
         k: v for k, v in os.environ.items() if k not in ("DYNELASTICA_CACHE", "JAX_COMPILATION_CACHE_DIR")
     }
+    import matplotlib
+
+    # matplotlib's font list stays where it is (in a fresh XDG_CACHE_HOME it is built again, ~3 s)
+    environment.setdefault("MPLCONFIGDIR", matplotlib.get_cachedir())
     environment.update(XDG_CACHE_HOME=str(cache_home), **env)
     args = ["-c", code_or_args] if isinstance(code_or_args, str) else list(code_or_args)
     done = subprocess.run(
@@ -210,7 +214,7 @@ def test_persistent_compilation_cache_is_on_by_default_and_can_be_turned_off(tmp
     scene.write_text(SCENE.replace("points = 10", "points = 2"))
     run = ["-m", "dynelastica", "run", str(scene), "-o", str(tmp_path / "tp.h5"), "--no-cache"]
     printed = _python(run, tmp_path / "cli")  # the command as users run it (_cli.entry_point)
-    assert not (tmp_path / "cli" / "dynelastica").exists()  # (matplotlib keeps its font list there)
+    assert not (tmp_path / "cli").exists()
     # its output complete, to the last figure, before the process left without its teardown
     pngs = [line.split()[-1] for line in printed.splitlines() if line.endswith(".png")]
     assert len(pngs) == 3 and printed.endswith(pngs[-1])
