@@ -17,9 +17,11 @@ is not an error of the run: :meth:`FigureWorker.draw` then draws in-process, as 
 from __future__ import annotations
 
 import builtins
+import contextlib
 import json
 import os
 import pathlib
+import signal
 import subprocess
 import sys
 
@@ -31,17 +33,18 @@ class FigureWorker:
     it (also when it was never used)."""
 
     def __init__(self):
-        # this very package first on the worker's path (the parent may have found it by sys.path)
+        # this very package first on the worker's path, and not the working folder (-P): the parent
+        # may have found it by its sys.path, and a folder named dynelastica in the working folder
+        # would otherwise be imported instead (found in review)
         root = str(pathlib.Path(__file__).resolve().parents[2])
         path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
         try:
             self.process = subprocess.Popen(
-                [sys.executable, "-m", "dynelastica._plot.worker"],
+                [sys.executable, "-P", "-m", "dynelastica._plot.worker"],
                 env={**os.environ, "PYTHONPATH": path},
                 stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE,
-                stderr=subprocess.DEVNULL,
-                text=True,
+                text=True,  # its stderr is the command's: matplotlib's warnings, a traceback
             )
         except OSError:  # no second process here: draw in-process
             self.process = None
@@ -64,10 +67,9 @@ class FigureWorker:
         try:
             answer, _ = self.process.communicate(line + "\n", timeout=600)
         except (OSError, ValueError, subprocess.TimeoutExpired):
-            self.close()
             return None
-        finally:
-            self.process = None
+        finally:  # also on an interrupt: the worker does not outlive the question
+            self.close()
         try:
             reply = json.loads(answer)
         except ValueError:
@@ -75,15 +77,23 @@ class FigureWorker:
         return reply if isinstance(reply, dict) else None
 
     def close(self) -> None:
-        """End the worker (idempotent): an empty line, then a kill if it does not go."""
+        """End the worker (idempotent): end of input, an interrupt (so that matplotlib, should it be
+        writing its font list, releases its lock file), then a kill if it does not go."""
         process, self.process = self.process, None
         if process is None:
             return
-        try:
-            process.communicate("\n", timeout=5)
-        except (OSError, ValueError, subprocess.TimeoutExpired):
-            process.kill()
-            process.wait()
+        with contextlib.suppress(OSError):
+            process.stdin.close()
+        if process.poll() is None:
+            with contextlib.suppress(OSError):
+                process.send_signal(signal.SIGINT)
+            try:
+                process.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+        with contextlib.suppress(OSError):
+            process.stdout.close()
 
     def __enter__(self):
         return self
@@ -103,14 +113,19 @@ def _warm() -> None:
 
 
 def main() -> int:
-    from . import save_figures
+    try:
+        from . import save_figures
 
-    _warm()
-    line = sys.stdin.readline().strip()
+        _warm()
+        line = sys.stdin.readline().strip()
+    except KeyboardInterrupt:  # ended by FigureWorker.close (or a Ctrl-C) before any drawing
+        return 130
     if not line:
         return 0
     try:
         reply = {"written": [str(p) for p in save_figures(line)]}
+    except KeyboardInterrupt:  # the command was interrupted while drawing
+        return 130
     except DynelasticaError as error:
         reply = {"error": str(error), "kind": "DynelasticaError"}
     except OSError as error:

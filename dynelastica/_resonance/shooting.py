@@ -73,13 +73,14 @@ class _StiffnessTangent(eqx.Module):
     def internal_force(self, q, phase=None):
         if phase is not None:  # shooting_problem refuses a system with a phase state
             raise TypeError("the shooting flow has no phase state")
-        dynamic, static = eqx.partition(self.system, eqx.is_array)
+        # the beam alone (the internal force reads nothing else), its float arrays differentiable
+        dynamic, static = eqx.partition(self.system.beam, eqx.is_inexact_array)
         return _internal_force(static, dynamic, q)
 
 
 @functools.partial(jax.custom_jvp, nondiff_argnums=(0,))
 def _internal_force(static, dynamic, q):
-    return eqx.combine(dynamic, static).internal_force(q)
+    return eqx.combine(dynamic, static).internal_force(q)  # the beam's
 
 
 def _tangent_part(dynamic, tangent):
@@ -102,7 +103,7 @@ def _internal_force_tangent(static, primals, tangents):
     force = _internal_force(static, dynamic, q)
     out = jnp.zeros_like(force)
     if not isinstance(dq, jax.custom_derivatives.SymbolicZero):
-        out = out - eqx.combine(dynamic, static).beam.stiffness_product(q, dq)
+        out = out - eqx.combine(dynamic, static).stiffness_product(q, dq)
     d_dynamic = _tangent_part(dynamic, d_dynamic)
     if d_dynamic is not None:  # a derivative in the beam's own parameters: left to autodiff
         out = out + jax.jvp(lambda d: eqx.combine(d, static).internal_force(q), (dynamic,), (d_dynamic,))[1]
