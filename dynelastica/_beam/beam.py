@@ -124,9 +124,12 @@ class Beam(eqx.Module):
         Only DOFs of node 0 are ever fixed, so this is a concatenation, not a scatter: measured 2×
         faster for the elastic force (whose gradient would otherwise be a gather/scatter pair).
         """
+        return self._nodal(q, self.reference()[0])
+
+    def _nodal(self, q, fixed_values) -> Float[Array, "nodes 4"]:
+        """(nodes, 4) from free coordinates ``q``, node 0's fixed DOFs taken from ``fixed_values`` (4,)."""
         free0 = [i for i in range(4) if i not in self.fixed]
-        reference0 = self.reference()[0]
-        node0 = [q[free0.index(i)] if i in free0 else reference0[i] for i in range(4)]
+        node0 = [q[free0.index(i)] if i in free0 else fixed_values[i] for i in range(4)]
         rest = q[len(free0) :].reshape(self.mesh.nodes - 1, 4)
         return jnp.concatenate([jnp.stack(node0)[None, :], rest], axis=0)
 
@@ -181,14 +184,14 @@ class Beam(eqx.Module):
         Measured against ``jax.jvp`` of the force, 34 tangents at once (20-walled, 8 elements): 15
         against 43 µs, the same numbers to round-off; with a one-hot assembly matrix 20 µs, with the
         block-tridiagonal matvec of the implicit solver 50 µs."""
-        free0 = [i for i in range(4) if i not in self.fixed]
-        node0 = jnp.stack([dq[free0.index(i)] if i in free0 else jnp.zeros((), dq.dtype) for i in range(4)])
-        nodal = jnp.concatenate([node0[None], dq[len(free0) :].reshape(self.mesh.nodes - 1, 4)])
+        nodal = self._nodal(dq, jnp.zeros(4, dq.dtype))  # a fixed DOF's variation is zero
         y = jnp.einsum(
             "eij,ej->ei", self.element_stiffness(q, phase), jnp.concatenate([nodal[:-1], nodal[1:]], 1)
         )
         out = jnp.pad(y[:, :4], ((0, 1), (0, 0))) + jnp.pad(y[:, 4:], ((1, 0), (0, 0)))
-        return jnp.concatenate([out[0, np.array(free0, dtype=int)], out[1:].reshape(-1)])
+        free0 = np.array([i for i in range(4) if i not in self.fixed], dtype=int)
+        # slices, not coordinates()' gather: with it XLA fused otherwise and the orbits' last bits moved
+        return jnp.concatenate([out[0, free0], out[1:].reshape(-1)])
 
     def element_stiffness(self, q: Float[Array, " dofs"], phase=None) -> Float[Array, "elements 8 8"]:
         """Per-element Hessians of the elastic energy at ``q`` over (node a DOFs, node b DOFs), nN/nm

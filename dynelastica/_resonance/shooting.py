@@ -46,7 +46,7 @@ class _StiffnessTangent(eqx.Module):
     relative on the tangent, 6e-14 on the Jacobian). Measured (20-walled, 200 nm, 8 elements, 2 378
     steps, warm): the Jacobian 141 → 51 ms harmonic, 257 → 152 ms energetic; the default scene's
     harmonic backbone (10 amplitudes) 5.2 → 2.5 s with the same Newton iterations. A tangent in the
-    system's own parameters (a sensitivity) is still left to autodiff."""
+    beam's own parameters (a sensitivity) is still left to autodiff."""
 
     system: MechanicalSystem
 
