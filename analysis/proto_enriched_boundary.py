@@ -46,7 +46,12 @@ enrichment; relative for the tip deflection, nm for s_b):
 - The enrichment degenerates as s_b nears a node (both functions vanish there), so s_b is sought
   at least 2 % of an element from the nodes; a dynamic version would move to the node itself.
 
-Usage: python analysis/proto_enriched_boundary.py [--elements 4 8 16 32] [--load 1.5]
+- ``--relaxed-exact`` adds the issue's third design: the relaxed energy w** with its kinks at κ₁ and
+  κ₂ integrated exactly inside each element (no enrichment). Measured (P = 1.5 M₀/L): tip errors
+  2.4e-2, 4.0e-3, 1.2e-3, 1.4e-3 on 4/8/16/32 elements, rippled length ∫λ ds off s_b by −7.4, +2.9,
+  −0.37, +0.70 nm: it stalls at ~1e-3 (a curvature smooth inside an element cannot hold the jump).
+
+Usage: python analysis/proto_enriched_boundary.py [--elements 4 8 16 32] [--load 1.5] [--relaxed-exact]
 """
 
 from __future__ import annotations
@@ -209,6 +214,48 @@ def solve_enriched(beam, force, q0, sb0, count=1):
     return state["z"], float("nan"), False, element
 
 
+def relaxed_exact_tip(beam, force, sub=64, increments=80):
+    """The third design of issue 13, statically: the relaxed energy w** integrated exactly in each
+    element (``sub`` Gauss cells of 4 points per element, so that the kinks of w** at κ₁ and κ₂ cost
+    ~(1/sub)² of a cell's error; 64 and 256 agree to 2e-7 at 8 elements), the equilibrium under the
+    tip force by load increments and Newton with backtracking. Returns (tip deflection, rippled
+    length ∫ λ ds, the last residual norm)."""
+    gx, gw = np.polynomial.legendre.leggauss(4)
+    xi = ((np.arange(sub)[:, None] + 0.5 * (gx[None] + 1)) / sub).ravel()
+    weights = np.tile(0.5 * gw / sub, sub)
+    k1, k2 = beam.bending.maxwell_curvatures
+
+    def strains(q):
+        _, d1, d2 = beam.mesh.interpolate(beam.assemble(q), xi)
+        stretch = jnp.sqrt(jnp.sum(d1**2, -1))
+        return stretch, (d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]) / stretch**3
+
+    def potential(q, load):
+        stretch, kappa = strains(q)
+        density = 0.5 * beam.axial_stiffness * (stretch - 1.0) ** 2 + beam.bending.relaxed_energy(kappa)
+        return beam.mesh.element_length * jnp.sum(density * weights) - load * force * beam.tip(q)[1]
+
+    grad, hess, value = (jax.jit(f(potential)) for f in (jax.grad, jax.hessian, lambda f: f))
+    q = beam.rest()
+    for load in np.linspace(1.0 / increments, 1.0, increments):
+        for _ in range(100):
+            g = grad(q, load)
+            step = -jnp.linalg.solve(hess(q, load), g)
+            p0, alpha = value(q, load), 1.0
+            while (
+                value(q + alpha * step, load) > p0 + 1e-4 * alpha * (g @ step) + 1e-13 * abs(p0)
+                and alpha > 1e-10
+            ):
+                alpha *= 0.5
+            q = q + alpha * step
+            if abs(g @ step) < 1e-12 * abs(p0):
+                break
+    _, kappa = strains(q)
+    fraction = jnp.clip((jnp.abs(kappa) - k1) / (k2 - k1), 0.0, 1.0)
+    rippled = beam.mesh.element_length * jnp.sum(fraction * weights)
+    return float(beam.tip(q)[1]), float(rippled), float(jnp.linalg.norm(grad(q, 1.0)))
+
+
 def onset_table(elements, length: float) -> None:
     """The rippling onset of the linear mode 1 (energetic law): today's ``dr.rippling_amplitude`` (the
     most bent Gauss point reaches M₀) against the amplitude at which the clamp node does, which is
@@ -245,6 +292,11 @@ def main() -> None:
         choices=(1, 2),
         help="1: a jump of r'' only; 2: also of its derivative",
     )
+    parser.add_argument(
+        "--relaxed-exact",
+        action="store_true",
+        help="also the relaxed energy integrated exactly in each element (the issue's third design)",
+    )
     args = parser.parse_args()
     onset_table([*args.elements, 2 * args.elements[-1]], args.length)
     tube = d.Tube.from_preset("20-walled")
@@ -269,6 +321,7 @@ def main() -> None:
         except d.SolverError:  # Newton and Dogleg cycle on the Maxwell plateau
             cell_tip = float("nan")
         t_cell = time.perf_counter() - start
+        exact = relaxed_exact_tip(beam, force) if args.relaxed_exact else (float("nan"),) * 3
         start = time.perf_counter()
         guess = d.static_equilibrium(
             d.dynamic_beam(tube, "harmonic", length, n, loads=[d.NodalForce([0.0, 1.0], d.Constant(force))])
@@ -291,6 +344,8 @@ def main() -> None:
                 kr=float(kr),
                 ok=ok,
                 t_cell=t_cell,
+                exact_tip=exact[0],
+                exact_rippled=exact[1],
                 t_enr=t_enr,
             )
         )
@@ -317,6 +372,15 @@ def main() -> None:
     es = np.array([abs(r["sb"] - ref["sb"]) for r in rows[:-1]])
     for i, r in enumerate(rows[:-1]):
         print(f"{r['n']:>4} {ec[i]:13.3e} {ee[i]:12.3e} {es[i]:11.3e}")
+    if args.relaxed_exact:
+        print(
+            "relaxed energy, exact quadrature: errors against the finest enriched mesh (tip relative; ∫λ ds − s_b, nm)"
+        )
+        for r in rows:
+            print(
+                f"{r['n']:>4} tip {r['exact_tip']:.9f} ({abs(r['exact_tip'] - ref['tip']) / abs(ref['tip']):.3e}), "
+                f"rippled length {r['exact_rippled']:.6f} ({r['exact_rippled'] - ref['sb']:+.3e})"
+            )
     for name, e in (("cell tip", ec), ("enriched tip", ee), ("s_b", es)):
         keep = np.isfinite(e) & (e > 0)
         if keep.sum() >= 2:
