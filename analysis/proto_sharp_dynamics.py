@@ -30,6 +30,13 @@ energetic law, ring-down of a cantilever (rippled phase on the clamp side of a b
   moment at its clamp-side node is above 0.9 M₀, or a rippled one below 1.1 M₀ at its far node.
 - **Lagged variant.** ``--every N`` re-minimises z every N steps and holds it in between (or
   linearises it, with ``--linearise``), booking the energy each update releases as dissipation.
+- **Lean variant (measured, rejected).** ``--newton K`` takes K unrolled Newton steps (Levenberg-
+  floored, no line search) per evaluation instead of solving to convergence. 4 and 8 elements,
+  25 nm, ``--slots 2 --no-cell``: K = 1 gives B_eff/B 0.9782273 and 0.8891227 at 83 and 113
+  µs/step, K = 3 0.9785604 and 0.8807586 at 245 and 243 µs/step, against the converged 0.8895865 and
+  0.8882872: with an unconverged z the least candidate is the wrong one (the rippled zone stuck
+  at an element's end, 50 nm on 4 elements), and the step still costs ~20× a cell step.
+  analysis/proto_sharp_fused.py tracks one boundary instead.
 
 Printed: for the energetic ring-down (20-walled, L = 200 nm, mode 1 at the given tip amplitudes,
 8 periods, the stable Verlet step), B_eff/B = (ω/ω₁)² per mesh, for the sharp representation and the
@@ -50,6 +57,7 @@ the tube is on the Maxwell plateau (a mixture), which one boundary per element d
 (docs/benchmarks.md, "Phase boundaries: the sharp interface in the dynamic beam").
 
 Usage: python analysis/proto_sharp_dynamics.py [--elements 4 8 16 32] [--amplitudes 25 39] [--slots 8]
+       [--newton K] [--every N [--linearise]] [--no-cell]
 """
 
 from __future__ import annotations
@@ -185,6 +193,32 @@ def _solve_boundary(beam, dofs, z0, active):
     return z, done & ~bad & active, k
 
 
+def _newton_fixed(beam, dofs, z0, active, iterations):
+    """``iterations`` unrolled Newton steps on the element energy in z from the warm start z0 (the lean
+    variant, ``--newton K``): no line search, no eigendecomposition, x_b clipped to its bounds and held
+    there when the energy pushes it out; the Jacobi-scaled Hessian's diagonal floored (Levenberg) so
+    that a non-convex direction takes a short step instead of an ascent. (z, converged, iterations)."""
+    energy = lambda z: _boundary_energy(beam, dofs, z)  # noqa: E731
+    lo, hi = X_MIN, 1.0 - X_MIN
+    z = z0
+    decrement = jnp.asarray(0.0)
+    for _ in range(iterations):
+        g = jax.grad(energy)(z)
+        hess = jax.hessian(energy)(z)
+        held = ((z[0] <= lo) & (g[0] > 0)) | ((z[0] >= hi) & (g[0] < 0))
+        free = jnp.ones(z.shape[0]).at[0].set(jnp.where(held, 0.0, 1.0))
+        g = g * free
+        scale = 1.0 / jnp.sqrt(jnp.maximum(jnp.abs(jnp.diag(hess)), 1e-300))
+        a = scale[:, None] * hess * scale[None, :] * free[:, None] * free[None, :]
+        a = a + jnp.diag(1.0 - free) + 1e-8 * jnp.eye(z.shape[0])
+        step = -scale * jnp.linalg.solve(a, scale * g)
+        decrement = -(g @ step)
+        new = z + jnp.where(decrement > 0, 1.0, 0.0) * step  # not a descent direction: stay
+        z = new.at[0].set(jnp.clip(new[0], lo, hi))
+    ok = active & jnp.all(jnp.isfinite(z))
+    return jnp.where(ok, z, z0), ok, jnp.asarray(iterations) * active
+
+
 class SharpEnergy:
     """U(q) of the sharp representation; the internal variables z (elements, 4) of every element are
     carried from step to step as the warm start of their Newton iteration.
@@ -193,9 +227,10 @@ class SharpEnergy:
     a boundary, and those where one may enter: a smooth element whose cubic's moment at its clamp-side
     node is within 10 % of M₀, or a rippled one at its far node); None solves it everywhere."""
 
-    def __init__(self, beam, slots=None):
+    def __init__(self, beam, slots=None, newton=0):
         self.beam = beam
         self.slots = slots
+        self.newton = newton
 
     def initial(self):
         n = self.beam.mesh.elements
@@ -237,9 +272,11 @@ class SharpEnergy:
         used = index < n
         safe_index = jnp.minimum(index, n - 1)
         z_slots = z[safe_index]
-        z1, ok, iterations = jax.vmap(lambda e, z, a: _solve_boundary(beam, e, z, a))(
-            fixed[safe_index], z_slots, used
-        )
+        if self.newton:
+            solve = lambda e, z, a: _newton_fixed(beam, e, z, a, self.newton)  # noqa: E731
+        else:
+            solve = lambda e, z, a: _solve_boundary(beam, e, z, a)  # noqa: E731
+        z1, ok, iterations = jax.vmap(solve)(fixed[safe_index], z_slots, used)
         z1 = jax.lax.stop_gradient(z1)
         e_smooth = jax.vmap(lambda e: _plain_energy(beam, e, False))(dofs)
         e_rippled = jax.vmap(lambda e: _plain_energy(beam, e, True))(dofs)
@@ -265,16 +302,16 @@ class SharpEnergy:
         return jnp.max(ends)
 
 
-def run_sharp(system, q0, duration, dt, saves, slots=None):
+def run_sharp(system, q0, duration, dt, saves, slots=None, newton=0):
     """Undamped Verlet from rest at q0: (t, tip y, energy drift, s_b max, inner iterations/step, wall
     per step, most boundary candidates wanted at once)."""
     beam = system.beam
-    sharp = SharpEnergy(beam, slots)
+    sharp = SharpEnergy(beam, slots, newton)
     minv = jnp.linalg.inv(beam.mass_matrix())
     per_save = int(np.ceil(duration / (saves - 1) / dt))
     h = duration / (saves - 1) / per_save
     tip = int(np.flatnonzero(beam.free == 4 * beam.mesh.elements + 1)[0])
-    f0, u0, (choice, z, _, _) = sharp.force(q0, sharp.initial())
+    f0, u0, (choice, z, _, _) = SharpEnergy(beam, slots).force(q0, sharp.initial())  # converged start
 
     def step(carry, _):
         q, p, f, choice, z, count, most = carry
@@ -473,6 +510,12 @@ def main() -> None:
     parser.add_argument("--no-cell", action="store_true", help="skip the cell runs")
     parser.add_argument("--slots", type=int, default=None, help="boundary candidates per evaluation")
     parser.add_argument(
+        "--newton",
+        type=int,
+        default=0,
+        help="lean variant: K unrolled Newton steps per evaluation (0: to convergence)",
+    )
+    parser.add_argument(
         "--every",
         type=int,
         default=0,
@@ -502,7 +545,7 @@ def main() -> None:
                 detail = f"released {loss:.1e} of U0 per period (updates every {args.every} steps)"
             else:
                 t, tips, drift, sb, inner, cost, wanted = run_sharp(
-                    system, q0, duration, dt, saves, args.slots
+                    system, q0, duration, dt, saves, args.slots, args.newton
                 )
                 detail = f"{inner:.2f} inner iterations/step, ≤ {wanted} boundary candidates"
             row = dict(sharp=stiffness_ratio(t, tips, omega1), drift=drift, sb=sb, cost=cost)
