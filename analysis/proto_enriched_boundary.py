@@ -215,9 +215,9 @@ def solve_enriched(beam, force, q0, sb0, count=1):
 
 
 def relaxed_exact_tip(beam, force, sub=64, increments=80):
-    """The third design of issue 13, statically: the relaxed energy w** integrated exactly in each
+    """The third design of issue 13, statically: the relaxed energy w** integrated finely in each
     element (``sub`` Gauss cells of 4 points per element, so that the kinks of w** at κ₁ and κ₂ cost
-    ~(1/sub)² of a cell's error; 64 and 256 agree to 2e-7 at 8 elements), the equilibrium under the
+    ~(1/sub)² of a cell's error; ``--sub 64`` and ``--sub 256`` agree to 2e-7 at 8 elements), the equilibrium under the
     tip force by load increments and Newton with backtracking. Returns (tip deflection, rippled
     length ∫ λ ds, the last residual norm)."""
     gx, gw = np.polynomial.legendre.leggauss(4)
@@ -297,6 +297,7 @@ def main() -> None:
         action="store_true",
         help="also the relaxed energy integrated exactly in each element (the issue's third design)",
     )
+    parser.add_argument("--sub", type=int, default=64, help="--relaxed-exact: Gauss cells per element")
     args = parser.parse_args()
     onset_table([*args.elements, 2 * args.elements[-1]], args.length)
     tube = d.Tube.from_preset("20-walled")
@@ -321,7 +322,7 @@ def main() -> None:
         except d.SolverError:  # Newton and Dogleg cycle on the Maxwell plateau
             cell_tip = float("nan")
         t_cell = time.perf_counter() - start
-        exact = relaxed_exact_tip(beam, force) if args.relaxed_exact else (float("nan"),) * 3
+        exact = relaxed_exact_tip(beam, force, args.sub) if args.relaxed_exact else (float("nan"),) * 3
         start = time.perf_counter()
         guess = d.static_equilibrium(
             d.dynamic_beam(tube, "harmonic", length, n, loads=[d.NodalForce([0.0, 1.0], d.Constant(force))])
@@ -346,6 +347,7 @@ def main() -> None:
                 t_cell=t_cell,
                 exact_tip=exact[0],
                 exact_rippled=exact[1],
+                exact_residual=exact[2],
                 t_enr=t_enr,
             )
         )
@@ -379,7 +381,8 @@ def main() -> None:
         for r in rows:
             print(
                 f"{r['n']:>4} tip {r['exact_tip']:.9f} ({abs(r['exact_tip'] - ref['tip']) / abs(ref['tip']):.3e}), "
-                f"rippled length {r['exact_rippled']:.6f} ({r['exact_rippled'] - ref['sb']:+.3e})"
+                f"rippled length {r['exact_rippled']:.6f} ({r['exact_rippled'] - ref['sb']:+.3e}), "
+                f"|residual| {r['exact_residual']:.1e} nN"
             )
     for name, e in (("cell tip", ec), ("enriched tip", ee), ("s_b", es)):
         keep = np.isfinite(e) & (e > 0)

@@ -30,12 +30,12 @@ energetic law, ring-down of a cantilever (rippled phase on the clamp side of a b
   moment at its clamp-side node is above 0.9 M₀, or a rippled one below 1.1 M₀ at its far node.
 - **Lagged variant.** ``--every N`` re-minimises z every N steps and holds it in between (or
   linearises it, with ``--linearise``), booking the energy each update releases as dissipation.
-- **Lean variant (measured, rejected).** ``--newton K`` takes K unrolled Newton steps (Levenberg-
-  floored, no line search) per evaluation instead of solving to convergence. 4 and 8 elements,
+- **Lean variant (measured, rejected).** ``--newton K`` takes K unrolled Newton steps (Jacobi-
+  scaled, no line search) per evaluation instead of solving to convergence. 4 and 8 elements,
   25 nm, ``--slots 2 --no-cell``: K = 1 gives B_eff/B 0.9782273 and 0.8891227 at 83 and 113
   µs/step, K = 3 0.9785604 and 0.8807586 at 245 and 243 µs/step, against the converged 0.8895865 and
   0.8882872: with an unconverged z the least candidate is the wrong one (the rippled zone stuck
-  at an element's end, 50 nm on 4 elements), and the step still costs ~20× a cell step.
+  at an element's end, 50 nm on 4 elements), and the step still costs ~20–70× a bare cell step.
   analysis/proto_sharp_fused.py tracks one boundary instead.
 
 Printed: for the energetic ring-down (20-walled, L = 200 nm, mode 1 at the given tip amplitudes,
@@ -196,8 +196,8 @@ def _solve_boundary(beam, dofs, z0, active):
 def _newton_fixed(beam, dofs, z0, active, iterations):
     """``iterations`` unrolled Newton steps on the element energy in z from the warm start z0 (the lean
     variant, ``--newton K``): no line search, no eigendecomposition, x_b clipped to its bounds and held
-    there when the energy pushes it out; the Jacobi-scaled Hessian's diagonal floored (Levenberg) so
-    that a non-convex direction takes a short step instead of an ascent. (z, converged, iterations)."""
+    there when the energy pushes it out; the Jacobi-scaled Hessian plus 1e-8 I (a guard against a
+    singular solve, not a floor), a step that is no descent direction dropped. (z, finite, iterations)."""
     energy = lambda z: _boundary_energy(beam, dofs, z)  # noqa: E731
     lo, hi = X_MIN, 1.0 - X_MIN
     z = z0

@@ -23,9 +23,8 @@ Printed per mesh: µs per step of the cell Verlet loop (the library's w** at the
 M⁻¹, as analysis/proto_sharp_dynamics.py's ``run_cell``) and of the explicit-state step with K
 slots, the ratio, median of ``--repeat`` compiled runs of ``--steps`` steps.
 
-Measured (2026-12-22, 8 elements, 1 slot, 5000 steps, median of 3; two runs): cell 4.19 and 5.17 µs,
-explicit 44.00 and 45.71 µs (10.5× and 8.8×); of it the force with the enriched element ~8, the Schur complement ~11, x_b's derivatives
-~6 µs (docs/benchmarks.md, "Phase boundaries: what a sharp step costs").
+Measured (2026-12-22, ``--elements 8 --slots 1 --steps 5000 --repeat 3``): cell 4.27 µs, explicit
+43.85 µs, 10.3× (docs/benchmarks.md, "Phase boundaries: what a sharp step costs").
 
 Usage: python analysis/proto_sharp_explicit_cost.py [--elements 8 16] [--slots 1 2] [--steps 20000]
 """
@@ -50,7 +49,8 @@ def _coef(node_a, node_b):
 
 
 def _values(x, h):
-    return _shape(x, h)[0]
+    """N (…, 4) at arc length x ∈ [0, h] nm of an element of length h (``_shape`` takes ξ = x/h)."""
+    return _shape(x / h, h)[0]
 
 
 def _internal_node(dofs, xb, e, h):

@@ -4,7 +4,7 @@ The condensed sharp element of analysis/proto_sharp_dynamics.py (two Hermite sub
 C¹ at a massless internal node at x_b, condensed) is accurate (order ~3 in B_eff/B at 25 nm) but a
 step costs 60–330× a cell step there: every element chooses among three candidates and the internal
 node is solved to convergence in every force evaluation. Measured on this CPU (8 elements): one
-4-variable Hessian of that element costs ~28 µs and its gradient ~6 µs, a whole cell step ~4 µs
+4-variable Hessian of that element costs ~26 µs and its gradient ~6 µs, a whole cell step ~4 µs
 (XLA's cost here is per operation, not per flop). This script keeps the element and drops the rest:
 
 - **one boundary, tracked.** The state carries the element k that holds the boundary and
@@ -20,9 +20,14 @@ node is solved to convergence in every force evaluation. Measured on this CPU (8
   (O(Δt²)), corrected by one saddle-free Newton step from ∂U/∂z of the predicted pass and a Hessian
   of the boundary element alone (every ``--refresh`` steps; measured: every 20 steps diverged at 4
   elements), and the force is taken in a second pass at the corrected z (``--predicted-force``
-  keeps the first pass's: measured, 5× the energy drift). Within NEAR of a node the internal
+  keeps the first pass's: measured, 3–4× the energy drift on 4–8 elements). Within NEAR of a node the internal
   node barely acts and one step is unreliable, so there (and at events) it is solved (12 Newton
-  steps with backtracking); that is 3–5 % of the steps.
+  steps with backtracking); that is ~3 % of the steps.
+- **hysteresis at nodes** (default; ``--no-hysteresis`` drops it). A node crossing, or a
+  nucleation, whose solve leaves x_b held at the bound it entered by is undone: the boundary stays
+  on the node in the element it came from (is not born yet). At 16 elements a boundary at a node
+  chattered between the two elements every step with ill-determined u, v (a debugging trace);
+  with this the 16-element run still diverges (docs/benchmarks.md): node crossing is open.
 - **the internal node scaled to vanish at the nodes.** Its displacement is u x̄² and its turn v x̄,
   x̄ = x_b (h − x_b)/h, as a curvature jump's would be; measured: with a plain (Δr, Δθ) one Newton
   step from an extrapolated z left x_b = 0.01 for 0.001 with a finite turn and the energy ×8.
@@ -34,10 +39,15 @@ loop, of the cell loop (the library's relaxed energy at the Gauss points, same b
 library's own Verlet run (``d.simulate``: diffrax, energy audit, guards; today's cost per step) in
 the same process, the ratios; and, for scale, µs per step of the library's implicit solver there.
 
+Measured (2026-12-22, defaults): B_eff/B 0.8896028 and 0.8886947 on 4 and 8 elements (within
+1.6e-5 of the condensed prototype on 4; not the same model on 8), 143 and 161 µs/step, 17.6× and
+20.1× the library's Verlet step; 16 elements diverge at a node crossing (docs/benchmarks.md,
+"Phase boundaries: what a sharp step costs").
+
 ``--pieces 8`` instead times each piece of a step on 8 elements (docs/benchmarks.md's table of them).
 
 Usage: python analysis/proto_sharp_fused.py [--elements 4 8 16] [--amplitude 25] [--refresh 1]
-       [--predicted-force] [--node-mends] | --pieces N
+       [--predicted-force] [--node-mends] [--no-hysteresis] | --pieces N
 """
 
 from __future__ import annotations
@@ -48,14 +58,20 @@ import time
 import jax
 import jax.numpy as jnp
 import numpy as np
-from proto_sharp_dynamics import X_MIN, _rippled_energy, _sub_element, run_cell, stiffness_ratio
+from proto_enriched_boundary import G_W, G_XI
+from proto_sharp_dynamics import (
+    X_MIN,
+    _node_curvatures,
+    _rippled_energy,
+    _sub_element,
+    run_cell,
+    stiffness_ratio,
+)
 
 import dynelastica as d
 
 #: within this fraction of an element from a node the internal node is solved, not tracked
 NEAR = 0.03
-_GX, _GW = np.polynomial.legendre.leggauss(4)
-G_XI, G_W = 0.5 * (_GX + 1.0), 0.5 * _GW
 
 
 def _shape(xi, length):
@@ -148,9 +164,21 @@ class Fused:
         return jnp.sum(length[:, None] * G_W[None, :] * density)
 
 
-def run_fused(system, q0, duration, dt, saves, refresh, debug=False, second_pass=False, node_mends=False):
+def run_fused(
+    system,
+    q0,
+    duration,
+    dt,
+    saves,
+    refresh,
+    debug=False,
+    second_pass=False,
+    node_mends=False,
+    hysteresis=False,
+):
     """Undamped Verlet from rest at q0: (t, tip y, drift, max s_b, µs/step, fraction of steps solved).
-    ``node_mends``: u, v bounded by ±10 κ₂, and set to 0 while x_b is held at a node (see main)."""
+    ``node_mends``: u, v bounded by ±10 κ₂, and set to 0 while x_b is held at a node (see main);
+    ``hysteresis``: a node crossing is undone when the new element's solve holds x_b at the node."""
     beam = system.beam
     fused = Fused(beam)
     n, h_el = fused.n, fused.h
@@ -216,13 +244,9 @@ def run_fused(system, q0, duration, dt, saves, refresh, debug=False, second_pass
 
     def events(q, k, z, active, z_at, gx):
         """Nucleation, a node crossed (x_b at a bound at z_at, where the gradient gx pushes it out),
-        annihilation; (k, z, active, happened)."""
+        annihilation; (k, z, active, happened, crossed, nucleated)."""
         nodal = beam.assemble(q)
-        a, b = nodal[0], nodal[1]
-        coef = jnp.stack([a[0:2], a[2:4], b[0:2], b[2:4]])
-        _, dn, d2n = _shape(jnp.asarray(0.0), h_el)
-        d1, d2 = dn @ coef, d2n @ coef
-        kappa0 = jnp.abs(d1[0] * d2[1] - d1[1] * d2[0]) / jnp.sum(d1**2) ** 1.5
+        kappa0 = jnp.abs(_node_curvatures(beam, nodal[0:2])[0])  # the clamp node's, of element 0's cubic
         nucleate = ~active & (kappa0 >= k1)
         forward = active & (z_at[0] >= hi) & (gx < 0) & (k < n - 1)
         back = active & (z_at[0] <= lo) & (gx > 0)
@@ -235,7 +259,7 @@ def run_fused(system, q0, duration, dt, saves, refresh, debug=False, second_pass
         z = jnp.where(gone, rest, z)
         k = jnp.where(gone, 0, k)
         active = (active | nucleate) & ~gone
-        return k, z, active, nucleate | forward | back
+        return k, z, active, nucleate | forward | back, (forward | (back & ~gone)), nucleate
 
     def step(carry, _):
         q, p, f, k, z, z_old, active, hess, count, n_events = carry
@@ -246,28 +270,42 @@ def run_fused(system, q0, duration, dt, saves, refresh, debug=False, second_pass
         z_pred = jnp.where(active, z_pred, rest)
         g_q, g_z = both(q, k, z_pred, active)
         z_new = jnp.where(active, newton_step(q, k, z_pred, active, g_z, hess), rest)
-        k2, z2, active2, happened = events(q, k, z_new, active, z_pred, g_z[0])
+        k2, z2, active2, happened, crossed, nucleated = events(q, k, z_new, active, z_pred, g_z[0])
 
         def at_event(_):  # re-solve, new Hessian, force at the new state
             z3 = jnp.where(active2, solve(q, k2, z2, active2), rest)
-            g3, _ = both(q, k2, z3, active2)
-            return -g3, z3, z3, z_hessian(q, k2, z3, active2)
+            if hysteresis:
+                # a crossing (a nucleation) whose solve leaves x_b held at the bound it entered by is
+                # undone: the boundary stays on the node in the element it came from (is not born
+                # yet), instead of chattering between two elements with ill-determined u, v
+                # (measured at 16 elements: without it a run diverged at a node after ~1.7 periods;
+                # with it only for crossings, at a nucleation held at the clamp after ~4 periods)
+                stuck = crossed & ((z3[0] <= lo) | (z3[0] >= hi))
+                unborn = nucleated & (z3[0] <= lo)
+                k3 = jnp.where(stuck, k, k2)
+                z3 = jnp.where(stuck, solve(q, k, z_new, active), jnp.where(unborn, rest, z3))
+                active3 = active2 & ~unborn
+            else:
+                k3, active3 = k2, active2
+            g3, _ = both(q, k3, z3, active3)
+            return -g3, z3, z3, z_hessian(q, k3, z3, active3), k3, active3
 
         def ordinary(_):
-            refresh_now = (count % refresh) == 0
+            refresh_now = ((count % refresh) == 0) & active  # no boundary: no Hessian
             hess_new = jax.lax.cond(
                 refresh_now, lambda _: z_hessian(q, k, z_new, active), lambda _: hess, None
             )
             if second_pass:  # the force at the corrected z (one more fused pass), not the predicted one
-                return -jax.grad(fused.energy)(q, k, z_new, active), z_new, z, hess_new
-            return -g_q, z_new, z, hess_new
+                return -jax.grad(fused.energy)(q, k, z_new, active), z_new, z, hess_new, k2, active2
+            return -g_q, z_new, z, hess_new, k2, active2
 
         # near a node the internal node's variables barely act (x̄ → 0) and one lagged Newton step
         # is unreliable (measured: x_b bounced 0.002-0.013 and the energy jumped 5 %): solve there
         near = lambda z: (z[0] < NEAR) | (z[0] > 1 - NEAR)  # noqa: E731
         careful = happened | near(z_pred) | near(z2)
-        f, z_next, z_prev, hess = jax.lax.cond(careful & active2, at_event, ordinary, None)
-        happened = careful & active2
+        # (an annihilation is an event too: its force is taken without the boundary, its z at rest)
+        f, z_next, z_prev, hess, k2, active2 = jax.lax.cond(careful, at_event, ordinary, None)
+        happened = careful
         z_prev = jnp.where(happened, z_next, z_prev)
         return (
             q,
@@ -289,7 +327,7 @@ def run_fused(system, q0, duration, dt, saves, refresh, debug=False, second_pass
         return carry, (q[tip], 0.5 * p @ (minv @ p) + fused.energy(q, k, z, active), s_b)
 
     k, z, active = jnp.array(0), rest, jnp.array(False)
-    k, z, active, _ = events(q0, k, z, active, z, jnp.asarray(0.0))
+    k, z, active, *_ = events(q0, k, z, active, z, jnp.asarray(0.0))
     z = jnp.where(active, jax.jit(solve, static_argnums=4)(q0, k, z, active, 40), rest)
     u0 = float(fused.energy(q0, k, z, active))
     g_q, _ = both(q0, k, z, active)
@@ -406,6 +444,11 @@ def main() -> None:
         help="u, v bounded and set to 0 while x_b is held at a node (measured: worse on 4-8 elements)",
     )
     parser.add_argument(
+        "--no-hysteresis",
+        action="store_true",
+        help="keep a node crossing (a nucleation) that the new element's solve holds at the node",
+    )
+    parser.add_argument(
         "--predicted-force", action="store_true", help="the force at the predicted z (one pass, not two)"
     )
     parser.add_argument("--pieces", type=int, default=0, help="only time the pieces of a step on this mesh")
@@ -441,6 +484,7 @@ def main() -> None:
             args.refresh,
             second_pass=not args.predicted_force,
             node_mends=args.node_mends,
+            hysteresis=not args.no_hysteresis,
         )
         _, cell_cost = run_cell(system, q0, duration, dt, saves)
         lib = library_cost(system, q0, duration, dt, saves)
