@@ -373,6 +373,9 @@ def pieces(tube, elements: int) -> None:
     minv = jnp.linalg.inv(beam.mass_matrix())
     local_hessian = jax.hessian(fused.local_energy, argnums=2)
 
+    def element_energy(x):  # element 0 with its boundary: its two nodes' 8 DOFs, then z
+        return fused.local_energy(x[:8].reshape(2, 4), 0, x[8:])
+
     def timed_call(fn, calls=3000):
         loop = jax.jit(lambda q: jax.lax.fori_loop(0, calls, lambda i, q: q + 1e-14 * fn(q), q))
         loop = loop.lower(q0).compile()
@@ -398,6 +401,9 @@ def pieces(tube, elements: int) -> None:
         ),
         "Hessian in z of the boundary element alone": lambda q: scalar(
             local_hessian(beam.assemble(q), k, z0)
+        ),
+        "Hessian in (its 8 DOFs, z) of the boundary element (12×12)": lambda q: scalar(
+            jax.hessian(element_energy)(jnp.concatenate([beam.assemble(q)[0:2].reshape(-1), z0]))
         ),
         "4×4 eigh": lambda q: scalar(jnp.linalg.eigh(jnp.eye(4) * (2 + q[0]) + 0.1)[0]),
         "dense M⁻¹p": lambda q: minv @ q,
