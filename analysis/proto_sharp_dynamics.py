@@ -148,6 +148,18 @@ def _boundary_energy(beam, dofs, z):
     return _sub_element(beam, dofs[0], node, xb, True) + _sub_element(beam, node, dofs[1], h - xb, False)
 
 
+def saddle_free_step(g, hess, free):
+    """Saddle-free Newton step in Jacobi-scaled variables, the DOFs where ``free`` is 0 held: the
+    scaled Hessian's eigenvalues replaced by their moduli (floored), so that every step descends,
+    also where (x_b, c) is not convex. Returns (step, g with the held DOFs zeroed)."""
+    g = g * free
+    hess = hess * free[:, None] * free[None, :] + jnp.diag(1.0 - free) * jnp.max(jnp.abs(jnp.diag(hess)))
+    scale = 1.0 / jnp.sqrt(jnp.maximum(jnp.abs(jnp.diag(hess)), 1e-300))
+    lam, vec = jnp.linalg.eigh(scale[:, None] * hess * scale[None, :])
+    lam = jnp.maximum(jnp.abs(lam), 1e-12 * jnp.max(jnp.abs(lam)))
+    return -scale * (vec @ ((vec.T @ (scale * g)) / lam)), g
+
+
 def _solve_boundary(beam, dofs, z0, active):
     """Newton with backtracking on the element energy in z = (x_b/h, Δr, Δθ), x_b kept in [X_MIN, 1 − X_MIN]:
     (z, converged, Newton iterations)."""
@@ -161,14 +173,7 @@ def _solve_boundary(beam, dofs, z0, active):
         # x_b held at a bound that the energy pushes it against (projected Newton)
         held = ((z[0] <= lo) & (g[0] > 0)) | ((z[0] >= hi) & (g[0] < 0))
         free = jnp.ones(z.shape[0]).at[0].set(jnp.where(held, 0.0, 1.0))
-        g = g * free
-        hess = hess * free[:, None] * free[None, :] + jnp.diag(1.0 - free) * jnp.max(jnp.abs(jnp.diag(hess)))
-        # saddle-free Newton in Jacobi-scaled variables: the scaled Hessian's eigenvalues replaced by
-        # their moduli (floored), so that every step descends, also where (x_b, c) is not convex
-        scale = 1.0 / jnp.sqrt(jnp.maximum(jnp.abs(jnp.diag(hess)), 1e-300))
-        lam, vec = jnp.linalg.eigh(scale[:, None] * hess * scale[None, :])
-        lam = jnp.maximum(jnp.abs(lam), 1e-12 * jnp.max(jnp.abs(lam)))
-        step = -scale * (vec @ ((vec.T @ (scale * g)) / lam))
+        step, g = saddle_free_step(g, hess, free)
         decrement = -(g @ step)  # aJ: twice the predicted energy decrease
         tiny = decrement <= 1e-10 * jnp.abs(e0)  # the quadratic model is exact to roundoff: full step
 
@@ -464,6 +469,20 @@ def run_lagged(system, q0, duration, dt, saves, slots, every, linearise=False):
     return t, tips, drift, loss, float(np.max(np.asarray(sb))), wall / ((saves - 1) * per_save)
 
 
+def cell_step(beam, minv, h):
+    """One kick–drift–kick Verlet step (a ``lax.scan`` body on (q, p, F)) with the library's cell
+    force: the bare-loop baseline of the prototypes."""
+
+    def step(carry, _):
+        q, p, f = carry
+        p_half = p + 0.5 * h * f
+        q = q + h * (minv @ p_half)
+        f = beam.internal_force(q)
+        return (q, p_half + 0.5 * h * f, f), None
+
+    return step
+
+
 def run_cell(system, q0, duration, dt, saves):
     """The same loop with the library's cell (Gauss-point w**) force: a check of the loop against
     ``dr.ring_down_curve`` and the cost-per-step baseline."""
@@ -473,12 +492,7 @@ def run_cell(system, q0, duration, dt, saves):
     h = duration / (saves - 1) / per_save
     tip = int(np.flatnonzero(beam.free == 4 * beam.mesh.elements + 1)[0])
 
-    def step(carry, _):
-        q, p, f = carry
-        p_half = p + 0.5 * h * f
-        q = q + h * (minv @ p_half)
-        f = beam.internal_force(q)
-        return (q, p_half + 0.5 * h * f, f), None
+    step = cell_step(beam, minv, h)
 
     @jax.jit
     def run(carry):

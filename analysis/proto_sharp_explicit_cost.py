@@ -38,7 +38,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from proto_enriched_boundary import G_W, G_XI, _hermite_derivatives
-from proto_sharp_dynamics import _sub_element
+from proto_sharp_dynamics import _sub_element, cell_step
 from proto_sharp_fused import _shape
 
 import dynelastica as d
@@ -156,17 +156,9 @@ def explicit_step(system, slots, h):
     return step, start
 
 
-def cell_step(system, h):
+def bare_cell_step(system, h):
     beam = system.beam
-    minv = jnp.linalg.inv(beam.mass_matrix())
-
-    def step(carry, _):
-        q, p, f = carry
-        p_half = p + 0.5 * h * f
-        q = q + h * (minv @ p_half)
-        f = beam.internal_force(q)
-        return (q, p_half + 0.5 * h * f, f), None
-
+    step = cell_step(beam, jnp.linalg.inv(beam.mass_matrix()), h)
     return step, lambda q0: (q0, jnp.zeros_like(q0), beam.internal_force(q0))
 
 
@@ -196,7 +188,7 @@ def main() -> None:
         system = d.dynamic_beam(tube, "energetic", 200.0, n)
         dt = 0.5 * d.stable_step(system)  # the enriched sub-elements are shorter: a safe step for timing
         q0 = d.mode_state(system.beam, 1, args.amplitude)
-        step, start = cell_step(system, dt)
+        step, start = bare_cell_step(system, dt)
         cell, _ = timed(step, start(q0), args.steps, args.repeat)
         for k in args.slots:
             step, start = explicit_step(system, k, dt)

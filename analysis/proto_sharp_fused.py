@@ -65,6 +65,7 @@ from proto_sharp_dynamics import (
     _rippled_energy,
     _sub_element,
     run_cell,
+    saddle_free_step,
     stiffness_ratio,
 )
 
@@ -216,12 +217,7 @@ def run_fused(
         free = jnp.ones(4).at[0].set(jnp.where(held, 0.0, 1.0))
         if node_mends:
             free = jnp.where(held, 0.0, 1.0) * jnp.ones(4)
-        g = g * free
-        hess = hess * free[:, None] * free[None, :] + jnp.diag(1.0 - free) * jnp.max(jnp.abs(jnp.diag(hess)))
-        scale = 1.0 / jnp.sqrt(jnp.maximum(jnp.abs(jnp.diag(hess)), 1e-300))
-        lam, vec = jnp.linalg.eigh(scale[:, None] * hess * scale[None, :])
-        lam = jnp.maximum(jnp.abs(lam), 1e-12 * jnp.max(jnp.abs(lam)))
-        step = -scale * (vec @ ((vec.T @ (scale * g)) / lam))
+        step, _ = saddle_free_step(g, hess, free)
         step = step * jnp.minimum(1.0, 0.05 / jnp.maximum(jnp.abs(step[0]), 1e-300))  # x_b: ≤ h/20 a step
         new = jnp.where(held & node_mends, z.at[1:].set(0.0), z + step)
         return bounded(new)
@@ -377,15 +373,8 @@ def pieces(tube, elements: int) -> None:
         return fused.local_energy(x[:8].reshape(2, 4), 0, x[8:])
 
     def timed_call(fn, calls=3000):
-        loop = jax.jit(lambda q: jax.lax.fori_loop(0, calls, lambda i, q: q + 1e-14 * fn(q), q))
-        loop = loop.lower(q0).compile()
-        jax.block_until_ready(loop(q0))
-        walls = []
-        for _ in range(5):
-            start = time.perf_counter()
-            jax.block_until_ready(loop(q0))
-            walls.append(time.perf_counter() - start)
-        return float(np.median(walls)) / calls * 1e6
+        loop = lambda q: jax.lax.fori_loop(0, calls, lambda i, q: q + 1e-14 * fn(q), q)  # noqa: E731
+        return _median_us(loop, q0, calls)
 
     def scalar(x):
         return jnp.sum(x) * jnp.ones_like(q0)
@@ -411,17 +400,22 @@ def pieces(tube, elements: int) -> None:
     print(f"pieces of a step, {elements} elements, µs per call (compiled loop of 3000, median of 5)")
     for name, fn in rows.items():
         print(f"  {name:64s} {timed_call(fn):7.2f}", flush=True)
-    step, carry, _ = run_fused(system, q0, 100.0, 0.1, 3, 1, debug=True, second_pass=True)
-    loop = jax.jit(lambda c: jax.lax.scan(step, c, None, length=3000)[0]).lower(carry).compile()
-    jax.block_until_ready(loop(carry))
+    step, carry, _ = run_fused(system, q0, 100.0, 0.1, 3, 1, debug=True, second_pass=True, hysteresis=True)
+    whole = _median_us(lambda c: jax.lax.scan(step, c, None, length=3000)[0], carry, 3000)
+    print(f"  {'the whole fused step (from the 25 nm mode state, dt = 0.1 ps)':64s} {whole:7.2f}")
+
+
+def _median_us(loop, argument, calls, repeat=5):
+    """µs per call of ``loop(argument)`` (``calls`` calls in one compiled loop), median of ``repeat``
+    runs after a warm one."""
+    run = jax.jit(loop).lower(argument).compile()
+    jax.block_until_ready(run(argument))
     walls = []
-    for _ in range(5):
+    for _ in range(repeat):
         start = time.perf_counter()
-        jax.block_until_ready(loop(carry))
+        jax.block_until_ready(run(argument))
         walls.append(time.perf_counter() - start)
-    print(
-        f"  {'the whole fused step (from the 25 nm mode state, dt = 0.1 ps)':64s} {np.median(walls) / 3000 * 1e6:7.2f}"
-    )
+    return float(np.median(walls)) / calls * 1e6
 
 
 def library_cost(system, q0, duration, dt, saves, solver=None, steps=None):
