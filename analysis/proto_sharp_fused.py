@@ -37,7 +37,9 @@ Verlet at the library's stable step), its change from the previous mesh, the ene
 max|E − E₀|/E₀ at the saves, the largest s_b, the fraction of steps solved, µs per step of this
 loop, of the cell loop (the library's relaxed energy at the Gauss points, same bare loop) and of the
 library's own Verlet run (``d.simulate``: diffrax, energy audit, guards; today's cost per step) in
-the same process, the ratios; and, for scale, µs per step of the library's implicit solver there.
+the same process, the ratios; and, for scale, µs per step of the library's implicit solver there
+(T₁/100, 200 steps, saving the end state only; analysis/bench_implicit.py's timing) with its Newton
+iterations per step.
 
 Measured (2026-12-22, defaults): B_eff/B 0.8896028 and 0.8886947 on 4 and 8 elements (within
 1.6e-5 of the condensed prototype on 4; not the same model on 8), 143 and 161 µs/step, 17.6× and
@@ -58,6 +60,7 @@ import time
 import jax
 import jax.numpy as jnp
 import numpy as np
+from bench_implicit import _timed as implicit_step
 from proto_enriched_boundary import G_W, G_XI
 from proto_sharp_dynamics import (
     X_MIN,
@@ -418,15 +421,15 @@ def _median_us(loop, argument, calls, repeat=5):
     return float(np.median(walls)) / calls * 1e6
 
 
-def library_cost(system, q0, duration, dt, saves, solver=None, steps=None):
+def library_cost(system, q0, duration, dt, saves):
     """µs per step of the library's own run (``d.simulate``: diffrax loop, energy audit, guards) on
     the same mesh and state, the second of two calls (the first compiles): today's cost per step."""
     y0 = d.initial_state(system, q0)
-    steps = steps or int(np.ceil(duration / dt))
+    steps = int(np.ceil(duration / dt))
     walls = []
     for _ in range(2):
         start = time.perf_counter()
-        traj = d.simulate(system, y0, steps * dt, solver=solver, dt=dt, saves=saves, progress=False)
+        traj = d.simulate(system, y0, steps * dt, dt=dt, saves=saves, progress=False)
         jax.block_until_ready(traj.outputs)
         walls.append(time.perf_counter() - start)
     return walls[-1] / steps
@@ -464,7 +467,7 @@ def main() -> None:
     )
     print(
         f"{'el':>3} {'B_eff/B':>10} {'change':>9} {'drift':>8} {'max s_b':>8} {'solved':>6} {'µs/step':>8} "
-        f"{'cell loop':>9} {'ratio':>6} {'library':>8} {'ratio':>6} {'implicit':>8}"
+        f"{'cell loop':>9} {'ratio':>6} {'library':>8} {'ratio':>6} {'implicit':>8} {'its':>4}"
     )
     last = None
     for n in args.elements:
@@ -489,12 +492,17 @@ def main() -> None:
         _, cell_cost = run_cell(system, q0, duration, dt, saves)
         lib = library_cost(system, q0, duration, dt, saves)
         period = 2 * np.pi / omega1
-        implicit = library_cost(system, q0, duration, period / 100, saves, d.ImplicitMidpoint(), 200)
+        # the implicit solver's own step (diffrax loop, no saves but the end) and its Newton iterations
+        implicit, iterations = implicit_step(
+            system, d.ImplicitMidpoint(), d.initial_state(system, q0), period / 100, 200
+        )
+        implicit *= 1e-6
         if not np.all(np.isfinite(tips)) or np.max(np.abs(tips)) > 10 * args.amplitude:
             first = int(np.argmax(~np.isfinite(tips) | (np.abs(tips) > 10 * args.amplitude)))
             print(
                 f"{n:3d} diverged at t = {t[first]:.1f} ps (save {first} of {saves - 1}); µs/step: cell loop "
-                f"{cell_cost * 1e6:.1f}, library {lib * 1e6:.1f}, implicit {implicit * 1e6:.0f}",
+                f"{cell_cost * 1e6:.1f}, library {lib * 1e6:.1f}, implicit {implicit * 1e6:.0f} "
+                f"({iterations:.2f} Newton iterations/step)",
                 flush=True,
             )
             continue
@@ -503,7 +511,7 @@ def main() -> None:
         last = ratio
         print(
             f"{n:3d} {ratio:10.7f} {change:>9} {drift:8.1e} {sb:8.3f} {n_events:6.3f} {cost * 1e6:8.1f} "
-            f"{cell_cost * 1e6:9.1f} {cost / cell_cost:6.1f} {lib * 1e6:8.1f} {cost / lib:6.1f} {implicit * 1e6:8.0f}",
+            f"{cell_cost * 1e6:9.1f} {cost / cell_cost:6.1f} {lib * 1e6:8.1f} {cost / lib:6.1f} {implicit * 1e6:8.0f} {iterations:4.2f}",
             flush=True,
         )
 
