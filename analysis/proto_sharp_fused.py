@@ -42,8 +42,8 @@ the same process, the ratios; and, for scale, µs per step of the library's impl
 iterations per step.
 
 Measured (2026-12-22, defaults): B_eff/B 0.8896028 and 0.8886947 on 4 and 8 elements (within
-1.6e-5 of the condensed prototype on 4; not the same model on 8), 143 and 161 µs/step, 17.6× and
-20.1× the library's Verlet step; 16 elements diverge at a node crossing (docs/benchmarks.md,
+1.6e-5 of the condensed prototype on 4; not the same model on 8), 146 and 125 µs/step, 18.6× and
+14.8× the library's Verlet step; 16 elements diverge at a node crossing (docs/benchmarks.md,
 "Phase boundaries: what a sharp step costs").
 
 ``--pieces 8`` instead times each piece of a step on 8 elements (docs/benchmarks.md's table of them).
