@@ -206,7 +206,6 @@ def _newton_fixed(beam, dofs, z0, active, iterations):
     energy = lambda z: _boundary_energy(beam, dofs, z)  # noqa: E731
     lo, hi = X_MIN, 1.0 - X_MIN
     z = z0
-    decrement = jnp.asarray(0.0)
     for _ in range(iterations):
         g = jax.grad(energy)(z)
         hess = jax.hessian(energy)(z)

@@ -176,9 +176,9 @@ def run_fused(
     saves,
     refresh,
     debug=False,
-    second_pass=False,
+    second_pass=True,
     node_mends=False,
-    hysteresis=False,
+    hysteresis=True,
 ):
     """Undamped Verlet from rest at q0: (t, tip y, drift, max s_b, µs/step, fraction of steps solved).
     ``node_mends``: u, v bounded by ±10 κ₂, and set to 0 while x_b is held at a node (see main);
@@ -204,13 +204,12 @@ def run_fused(
     rest = jnp.array([0.5, 0.0, 0.0, 0.0])  # the idle split: mid-element, on the cubic
 
     both = jax.grad(fused.energy, argnums=(0, 2))
-    z_energy = lambda q, k, z, a: fused.energy(q, k, z, a)  # noqa: E731
     local_hessian = jax.hessian(fused.local_energy, argnums=2)
 
     def z_hessian(q, k, z, active):  # only used while a boundary is active
         return local_hessian(beam.assemble(q), k, z)
 
-    def newton_step(q, k, z, active, g, hess):
+    def newton_step(z, g, hess):
         """One Newton step in z from gradient g with Hessian hess, x_b clipped; saddle-free. With
         ``node_mends`` a boundary held at a node (x_b at a bound the energy pushes it against), which
         the mesh node could hold itself, has u, v set to 0 rather than solved for (measured at 16
@@ -229,13 +228,13 @@ def run_fused(
         """Full Newton (exact Hessian, backtracking) for events and the start."""
 
         def body(_, z):
-            e0 = z_energy(q, k, z, active)
-            g = jax.grad(z_energy, argnums=2)(q, k, z, active)
-            new = newton_step(q, k, z, active, g, z_hessian(q, k, z, active))
+            e0 = fused.energy(q, k, z, active)
+            g = jax.grad(fused.energy, argnums=2)(q, k, z, active)
+            new = newton_step(z, g, z_hessian(q, k, z, active))
             out = z
             for alpha in (0.125, 0.25, 0.5, 1.0):
                 c = z + alpha * (new - z)
-                better = (z_energy(q, k, c, active) <= e0) & jnp.all(jnp.isfinite(c))
+                better = (fused.energy(q, k, c, active) <= e0) & jnp.all(jnp.isfinite(c))
                 out = jnp.where(better, c, out)
             return out
 
@@ -268,7 +267,7 @@ def run_fused(
         z_pred = z_pred.at[0].set(jnp.clip(z_pred[0], lo, hi))
         z_pred = jnp.where(active, z_pred, rest)
         g_q, g_z = both(q, k, z_pred, active)
-        z_new = jnp.where(active, newton_step(q, k, z_pred, active, g_z, hess), rest)
+        z_new = jnp.where(active, newton_step(z_pred, g_z, hess), rest)
         k2, z2, active2, happened, crossed, nucleated = events(q, k, z_new, active, z_pred, g_z[0])
 
         def at_event(_):  # re-solve, new Hessian, force at the new state
@@ -403,7 +402,7 @@ def pieces(tube, elements: int) -> None:
     print(f"pieces of a step, {elements} elements, µs per call (compiled loop of 3000, median of 5)")
     for name, fn in rows.items():
         print(f"  {name:64s} {timed_call(fn):7.2f}", flush=True)
-    step, carry, _ = run_fused(system, q0, 100.0, 0.1, 3, 1, debug=True, second_pass=True, hysteresis=True)
+    step, carry, _ = run_fused(system, q0, 100.0, 0.1, 3, 1, debug=True)
     whole = _median_us(lambda c: jax.lax.scan(step, c, None, length=3000)[0], carry, 3000)
     print(f"  {'the whole fused step (from the 25 nm mode state, dt = 0.1 ps)':64s} {whole:7.2f}")
 
