@@ -5,7 +5,8 @@ every result past rippling carries an O(h) error. This script measures it on the
 tube (20-walled, 200 nm cantilever, energetic law), against the finest mesh:
 
 (a) the rippling onset amplitude, ``dr.rippling_amplitude(system)``: the linear mode-1 tip amplitude
-    at which the most bent Gauss point reaches M₀ (the exact onset is where the root moment does);
+    at which the most bent Gauss point reaches M₀; beside it ``at="nodes"``, where the mode's own
+    curvature field (its maximum, at the clamp node) does: the onset of a sharp boundary;
 (b) the energetic ring-down B_eff/B = (ω/ω₁)² at 25 and 39 nm tip amplitude
     (``dr.ring_down_curve``, Verlet at its default step, ``periods`` mode-1 periods), with the wall
     time of each run (compilation excluded: each mesh is run twice and the second run is timed).
@@ -34,6 +35,7 @@ def measure(elements: int, periods: float) -> dict:
     tube = d.Tube.from_preset("20-walled")
     system = d.dynamic_beam(tube, "energetic", 200.0, elements)
     onset = dr.rippling_amplitude(system)
+    node_onset = dr.rippling_amplitude(system, at="nodes")
     dr.ring_down_curve(system, AMPLITUDES, periods=periods)  # compiles
     start = time.perf_counter()
     curve = dr.ring_down_curve(system, AMPLITUDES, periods=periods)
@@ -41,6 +43,7 @@ def measure(elements: int, periods: float) -> dict:
     return {
         "elements": elements,
         "onset": onset,
+        "node onset": node_onset,
         "stiffness": np.asarray(curve.frequency_ratio) ** 2,
         "wall": wall,
     }
@@ -72,15 +75,17 @@ def main() -> None:
         f"cell representation (today), 20-walled, L = 200 nm, energetic, Verlet at the default step, "
         f"{args.periods:g} periods; errors against {finest['elements']} elements"
     )
-    header = f"{'elements':>8} {'onset nm':>9} {'error':>8}"
+    header = f"{'elements':>8} {'onset nm':>9} {'error':>8} {'node onset':>11} {'error':>8}"
     for a in AMPLITUDES:
         header += f" {f'B_eff/B {a:g}':>12} {'error':>8}"
     print(header + f" {'wall s':>7} {'ratio':>6}")
-    errors = {"onset": [], **{a: [] for a in AMPLITUDES}}
+    errors = {"onset": [], "node onset": [], **{a: [] for a in AMPLITUDES}}
     for row in rows:
         e_onset = abs(row["onset"] / finest["onset"] - 1)
         errors["onset"].append(e_onset)
-        line = f"{row['elements']:8d} {row['onset']:9.4f} {e_onset:8.1e}"
+        e_node = abs(row["node onset"] / finest["node onset"] - 1)
+        errors["node onset"].append(e_node)
+        line = f"{row['elements']:8d} {row['onset']:9.4f} {e_onset:8.1e} {row['node onset']:11.6f} {e_node:8.1e}"
         for i, a in enumerate(AMPLITUDES):
             e = abs(row["stiffness"][i] - finest["stiffness"][i])
             errors[a].append(e)

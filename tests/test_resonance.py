@@ -70,6 +70,25 @@ def test_harmonic_backbone_hardens_with_amplitude_squared():
     assert abs(order - 2) < 0.05  # measured 2.00 (4.20e-5 at 10 nm, 1.684e-4 at 20 nm)
 
 
+def test_rippling_onset_of_the_mode_itself_converges_at_order_four():
+    """``at="nodes"``: the mode's own curvature field (its maximum at the clamp node), where a sharp
+    boundary nucleates; the Gauss-point onset is first order (docs/benchmarks.md, issue 13)."""
+    tube = d.Tube.from_preset("20-walled")
+    nodes, gauss = [], []
+    for n in (4, 8, 16):
+        system = d.dynamic_beam(tube, "energetic", 200.0, n)
+        nodes.append(rippling_amplitude(system, at="nodes"))
+        gauss.append(rippling_amplitude(system))
+    nodes = np.array(nodes)
+    assert np.all(nodes < np.array(gauss))  # the clamp is more bent than the first Gauss point
+    changes = np.abs(np.diff(nodes))
+    # measured 6.5e-3 and 4.2e-4 nm: ratio 15.5 (order 3.95); 8 elements 2.4e-5 off the 64-element value
+    assert changes[0] / changes[1] > 12
+    assert changes[1] / nodes[2] < 1e-4
+    with pytest.raises(d.DynelasticaError, match="at must be"):
+        rippling_amplitude(system, at="clamp")
+
+
 def test_energetic_backbone_departs_where_the_root_reaches_M0():
     system, shoot = problem("energetic")
     harmonic_system, harmonic_shoot = problem("harmonic")
