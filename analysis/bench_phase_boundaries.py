@@ -85,7 +85,9 @@ def main() -> None:
         errors["onset"].append(e_onset)
         e_node = abs(row["node onset"] / finest["node onset"] - 1)
         errors["node onset"].append(e_node)
-        line = f"{row['elements']:8d} {row['onset']:9.4f} {e_onset:8.1e} {row['node onset']:11.6f} {e_node:8.1e}"
+        line = (
+            f"{row['elements']:8d} {row['onset']:9.4f} {e_onset:8.1e} {row['node onset']:11.6f} {e_node:8.1e}"
+        )
         for i, a in enumerate(AMPLITUDES):
             e = abs(row["stiffness"][i] - finest["stiffness"][i])
             errors[a].append(e)

@@ -92,6 +92,15 @@ def _write_time_series(f: h5py.File, result) -> h5py.Dataset:
             "dissipated by the phase boundaries (f·ṡ), included in dissipated",
             (time,),
         )
+    elif "boundary" in out:  # a sharp boundary (energetic law): its moves on and off the nodes
+        _dataset(
+            energy,
+            "phase_dissipated",
+            out["phase_dissipated"],
+            "aJ",
+            "released by the sharp boundary's moves on and off mesh nodes, included in dissipated",
+            (time,),
+        )
     return time
 
 
@@ -99,6 +108,13 @@ def _write_phase(f: h5py.File, result, time: h5py.Dataset) -> None:
     out = result.trajectory.outputs
     phase = f.create_group("phase")
     _dataset(phase, "rippled_length", out["rippled_length"], "nm", "over time", (time,))
+    if "boundary" in out:  # a sharp boundary: its position itself
+        positions = np.asarray(out["boundary"])[:, None]
+        slot = index(phase, "boundary", 1, "the sharp boundary (one, rippled towards s = 0)")
+        _dataset(
+            phase, "boundaries", positions, "nm", "reference arc length s_b of the boundary", (time, slot)
+        )
+        return
     if "phase" not in out:
         return
     cells = np.asarray(out["phase"])  # (time, elements, gauss)

@@ -23,6 +23,8 @@ from .._custom_types import Scalar
 from .._errors import DynelasticaError
 from .._tube import Tube
 from .mesh import GAUSS_WEIGHTS, GAUSS_XI, HermiteMesh, hermite_basis
+from .sharp import SharpBoundary, sharp_energy
+from .sharp import rippled_length as sharp_rippled_length
 from .supports import AbstractSupport, Clamped
 
 
@@ -155,7 +157,10 @@ class Beam(eqx.Module):
         return self.bending.relaxed_energy(curvature) if self.relaxed else self.bending.energy(curvature)
 
     def elastic_energy(self, q: Float[Array, " dofs"], phase=None) -> Scalar:
-        """Axial plus bending energy, aJ (``phase``: rippled fractions (elements, gauss) or None)."""
+        """Axial plus bending energy, aJ (``phase``: rippled fractions (elements, gauss), a
+        :class:`SharpBoundary` of the relaxed beam, or None)."""
+        if isinstance(phase, SharpBoundary):
+            return sharp_energy(self, q, phase)
         strain, curvature = self.strains(q)
         density = 0.5 * self.axial_stiffness * strain**2 + self.bending_energy_density(curvature, phase)
         return self.mesh.element_length * jnp.sum(density * GAUSS_WEIGHTS[None, :])
@@ -239,6 +244,8 @@ class Beam(eqx.Module):
 
     def rippled_length(self, q: Float[Array, " dofs"], phase=None) -> Scalar:
         """Reference length of tube in the rippled phase, nm."""
+        if isinstance(phase, SharpBoundary):
+            return sharp_rippled_length(self, q, phase)
         return self.mesh.element_length * jnp.sum(self.rippled_fraction(q, phase) * GAUSS_WEIGHTS[None, :])
 
     def internal_force(self, q: Float[Array, " dofs"], phase=None) -> Float[Array, " dofs"]:

@@ -86,6 +86,7 @@ def dynamic_beam(
     damping: float = 0.0,
     parameters: Mapping[str, Any] | None = None,
     nucleation: AbstractNucleation | str | float | None = None,
+    boundaries: str = "cells",
 ) -> MechanicalSystem:
     """The inertial beam of ``tube`` under ``law``, ready for :func:`simulate` and the resonance API.
 
@@ -101,7 +102,10 @@ def dynamic_beam(
         damping: γ, mass-proportional damping rate, 1/ps (ζ_n = γ/(2ω_n)).
         parameters: the law's constructor arguments (the scene's ``[kinetics]`` table).
         nucleation: nucleation criterion of a law with a phase state (default: the law's own).
+        boundaries: ``"cells"`` (default) or ``"sharp"``: the phase boundary of the energetic law
+            held by splitting the element that holds it (:class:`MechanicalSystem`; implicit
+            solver only; a first version, docs/dynamics.md §1.3).
     """
     phase = law_kinetics(law, parameters, nucleation)
     beam = beam_of(tube, law, length, elements, support=support, phase_state=phase is not None)
-    return MechanicalSystem(beam, loads, damping, phase)
+    return MechanicalSystem(beam, loads, damping, phase, boundaries)

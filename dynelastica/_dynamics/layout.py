@@ -77,9 +77,13 @@ class NodalLayout:
         energy defect e is O(|Δ|²) where Gauss points cross κ_1, κ_2, not O(|Δ|³), so g = e/ΔᵀMΔ stays
         O(1) as h → 0 (measured g ≈ −0.2 1/ps² against 2/h² = 0.19 at h = 3.2 ps: c + h g ≈ 0) and
         adding h g M after the modulus left J indefinite and Newton stagnating (same run)."""
+        return self.tangent_of(self.beam.element_stiffness(q, phase), c, h)
+
+    def tangent_of(self, ke: Float[Array, "elements 8 8"], c, h) -> BlockTridiagonal:
+        """:meth:`tangent` from given element stiffnesses ``ke`` (a sharp boundary's element condensed)."""
         with jax.ensure_compile_time_eval():
             unit = np.asarray(HermiteMesh(self.beam.mesh.element_length, 1).mass_matrix(1.0))
-        je = (c * self.beam.mass_per_length) * unit[None] + (0.5 * h) * self.beam.element_stiffness(q, phase)
+        je = (c * self.beam.mass_per_length) * unit[None] + (0.5 * h) * ke
         w, v = jnp.linalg.eigh(je)
         return self.assemble(jnp.einsum("eik,ek,ejk->eij", v, jnp.abs(w), v))
 

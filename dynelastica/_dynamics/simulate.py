@@ -14,6 +14,7 @@ from .._errors import DynelasticaError, check_positive
 from .._jax import compiled
 from .chunks import ChunkedRun, interruptible, progress_bar
 from .guards import ENERGY_TOLERANCE, check_stable_step, energy_balance, relative_imbalance, stability_limit
+from .implicit import ImplicitMidpoint
 from .system import AbstractMechanicalSolver, MechanicalSystem, MechanicalTerm, State
 from .trajectory import Trajectory, save_at
 from .verlet import VelocityVerlet
@@ -46,6 +47,9 @@ def initial_state(system: MechanicalSystem, q0=None, v0=None, phase=None) -> Sta
     q = system.beam.rest() if q0 is None else jnp.asarray(q0)
     p = jnp.zeros_like(q) if v0 is None else system.beam.mass_matrix() @ jnp.asarray(v0)
     zero = jnp.zeros(())
+    if system.boundaries == "sharp":
+        phase = system.initial_phase(q) if phase is None else phase
+        return State(q=q, p=p, work=zero, dissipated=zero, phase=phase, phase_dissipated=zero)
     if system.kinetics is None:
         if phase is not None:
             raise DynelasticaError("phase given for a system without a phase state (no kinetics)")
@@ -85,6 +89,11 @@ def _checked_arguments(system: MechanicalSystem, y0: State, duration, solver, dt
         raise DynelasticaError(
             f"{type(solver).__name__} cannot evolve a phase state (law {type(system.kinetics.law).__name__}); "
             "use the Verlet (default) or implicit solver"
+        )
+    if system.boundaries == "sharp" and not isinstance(solver, ImplicitMidpoint):
+        raise DynelasticaError(
+            f'dynamics.boundaries = "sharp" needs the implicit solver (its internal variables are '
+            f"unknowns of the implicit step); got {type(solver).__name__}"
         )
     dt = stable_step(system) if dt is None else float(dt)
     if not (np.isfinite(dt) and dt > 0):

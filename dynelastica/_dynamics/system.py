@@ -28,6 +28,7 @@ from jaxtyping import Array, Float
 
 from .._beam.beam import Beam
 from .._beam.phase import PhaseKinetics, update_phase
+from .._beam.sharp import SharpBoundary, boundary_events, initial_boundary
 from .._bending.phase_transforming import PhaseTransformingBending
 from .._custom_types import Scalar
 from .._errors import DynelasticaError
@@ -64,6 +65,9 @@ class MechanicalSystem(eqx.Module):
             ``BANDED_MASS_ELEMENTS`` elements, where ``mass_factors`` (a block-Thomas factorisation
             of the block-tridiagonal M) solves instead.
         kinetics: the phase kinetics (law + nucleation) of a law with a phase state, else None.
+        boundaries: ``"cells"`` (default: the phases at the Gauss points) or ``"sharp"`` (the
+            energetic law only: a boundary inside an element is held by splitting that element,
+            dynelastica/_beam/sharp.py; the implicit solver only; a first version, issue 13).
     """
 
     beam: Beam
@@ -72,10 +76,28 @@ class MechanicalSystem(eqx.Module):
     inverse_mass: Float[Array, "dofs dofs"] | None
     mass_factors: object
     kinetics: PhaseKinetics | None
+    boundaries: str = eqx.field(static=True)
 
-    def __init__(self, beam: Beam, loads=(), damping=0.0, kinetics: PhaseKinetics | None = None):
+    def __init__(
+        self,
+        beam: Beam,
+        loads=(),
+        damping=0.0,
+        kinetics: PhaseKinetics | None = None,
+        boundaries: str = "cells",
+    ):
         if kinetics is not None and (beam.relaxed or not isinstance(beam.bending, PhaseTransformingBending)):
             raise DynelasticaError("a phase state needs the (unrelaxed) phase-transforming bending law")
+        if boundaries not in ("cells", "sharp"):
+            raise DynelasticaError(f'dynamics.boundaries must be "cells" or "sharp"; got {boundaries!r}')
+        if boundaries == "sharp" and not (
+            kinetics is None and beam.relaxed and isinstance(beam.bending, PhaseTransformingBending)
+        ):
+            raise DynelasticaError(
+                'dynamics.boundaries = "sharp" is implemented for the energetic law only (the relaxed '
+                "phase-transforming beam, no phase state); the other laws keep the cells"
+            )
+        self.boundaries = boundaries
         self.beam = beam
         self.loads = tuple(loads)
         self.damping = jnp.asarray(damping, dtype=float)
@@ -103,13 +125,18 @@ class MechanicalSystem(eqx.Module):
     def update_phase(self, q, phase, dt):
         """(new phase, energy released aJ) after a step of ``dt`` ps at coordinates ``q``; the phase
         unchanged and 0 without a phase state."""
+        if isinstance(phase, SharpBoundary):
+            return boundary_events(self.beam, q, phase)
         if self.kinetics is None or phase is None:
             return phase, jnp.zeros(())
         return update_phase(self.beam, self.kinetics, self.beam.strains(q)[1], phase, dt)
 
     def initial_phase(self, q):
         """The phase of a start at ``q`` from smooth material: only where the smooth well is destroyed
-        the cells are (partly) rippled. None without a phase state."""
+        the cells are (partly) rippled. A sharp boundary is placed where the events put it. None
+        without a phase state."""
+        if self.boundaries == "sharp":
+            return _initial_boundary(self.beam, q)
         if self.kinetics is None:
             return None
         return _initial_phase(self.beam, self.kinetics, q)
@@ -150,6 +177,11 @@ def _initial_phase(beam, kinetics, q):
     (≤ 9e-16), not bit for bit: compiled, XLA fuses the operations."""
     curvature = beam.strains(q)[1]
     return update_phase(beam, kinetics, curvature, jnp.zeros_like(curvature), 0.0)[0]
+
+
+@compiled
+def _initial_boundary(beam, q):
+    return initial_boundary(beam, q)
 
 
 class MechanicalTerm(diffrax.AbstractTerm):

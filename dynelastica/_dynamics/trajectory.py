@@ -6,6 +6,8 @@ import diffrax
 import equinox as eqx
 from jaxtyping import Array, Float
 
+from .._beam.sharp import SharpBoundary
+from .._beam.sharp import position as sharp_position
 from .._status import Status
 from .guards import relative_imbalance
 from .system import MechanicalSystem, State
@@ -54,7 +56,13 @@ def standard_outputs(system: MechanicalSystem, t, y: State) -> dict[str, Array]:
         dissipated=y.dissipated,
         rippled_length=beam.rippled_length(y.q, y.phase),
     )
-    if y.phase is not None:  # boundary dissipation is part of the total, and also kept apart
+    if isinstance(y.phase, SharpBoundary):  # the energy of the boundary's remaps at nodes, kept apart
+        out.update(
+            dissipated=y.dissipated + y.phase_dissipated,
+            phase_dissipated=y.phase_dissipated,
+            boundary=sharp_position(beam, y.q, y.phase),
+        )
+    elif y.phase is not None:  # boundary dissipation is part of the total, and also kept apart
         out.update(
             dissipated=y.dissipated + y.phase_dissipated, phase_dissipated=y.phase_dissipated, phase=y.phase
         )

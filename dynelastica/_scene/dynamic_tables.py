@@ -23,6 +23,7 @@ _DYNAMICS_KEYS = {
     "progress",
     "allow_unstable_step",
     "energy_tolerance",
+    "boundaries",
 }
 _INITIAL_KEYS = {"shape", "mode", "tip_amplitude"}
 _MODAL_KEYS = {"modes"}
@@ -60,6 +61,9 @@ def _parse_dynamic(data: dict) -> DynamicSpec:
     for flag in ("progress", "allow_unstable_step"):
         if flag in dyn and not isinstance(dyn[flag], bool):
             raise SceneError(f"dynamics.{flag} must be true or false; got {dyn[flag]!r}")
+    boundaries = dyn.get("boundaries", "cells")
+    if boundaries not in ("cells", "sharp"):
+        raise SceneError(f'dynamics.boundaries = {boundaries!r} is unknown; choose "cells" or "sharp"')
     distributed = None
     if "distributed_load" in data:
         distributed = _parse_distributed(_table(data, "distributed_load"))
@@ -77,6 +81,7 @@ def _parse_dynamic(data: dict) -> DynamicSpec:
         progress=dyn.get("progress", True),
         allow_unstable_step=dyn.get("allow_unstable_step", False),
         energy_tolerance=_number(dyn, "energy_tolerance", "dynamics", ENERGY_TOLERANCE),
+        boundaries=boundaries,
         initial_shape=shape,
         initial_mode=_integer(init, "mode", "initial", 1, 1),
         tip_amplitude=_number(init, "tip_amplitude", "initial", 0.0, positive=False),

@@ -65,7 +65,7 @@ def build(scene: Scene) -> tuple[MechanicalSystem, State, SceneOutputs]:
     if scene.path is not None:
         path_loads, reader = problem.path_loads(beam, scene.path, spec.duration, spec.contact_stiffness)
         loads += path_loads
-    system = MechanicalSystem(beam, loads, spec.damping, kinetics)
+    system = MechanicalSystem(beam, loads, spec.damping, kinetics, spec.boundaries)
     if spec.initial_shape == "mode":
         q0 = mode_state(beam, spec.initial_mode, spec.tip_amplitude)
     elif spec.initial_shape == "static":

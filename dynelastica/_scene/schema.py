@@ -78,6 +78,7 @@ class DynamicSpec:
     progress: bool = True
     allow_unstable_step: bool = False
     energy_tolerance: float = 1e-3
+    boundaries: str = "cells"
     initial_shape: str = "rest"
     initial_mode: int = 1
     tip_amplitude: float = 0.0

@@ -1,0 +1,311 @@
+"""A sharp phase boundary for the energetic law: one element split at the boundary (docs/dynamics.md §1.3).
+
+The relaxed energy w** sampled at Gauss points (the cell representation) knows a boundary only to
+a Gauss cell. Across a boundary the moment is continuous and the curvature jumps (κ₁ → κ₂) and so
+does its slope; a curvature smooth inside an element cannot hold that (docs/benchmarks.md, "Phase
+boundaries: a design study": the relaxed energy integrated exactly stalls at ~1e-3 in the tip). A
+Hermite node can: the two cubics that meet at a node are joined C¹ only. So the element that holds
+the boundary is split at x_b = ξ h into two Hermite sub-elements, rippled (the rippled branch
+C|κ|^a) on [0, x_b] and smooth (½Bκ²) on [x_b, h], joined C¹ at an internal node (the static
+study's two-jump enrichment: tip order 5, s_b order 6). Every other element keeps the relaxed
+energy at its Gauss points, which on one side of a boundary is the branch energy itself.
+
+The internal variables z = (ξ, u_x, u_y, v) of the split element: the internal node is the
+element's cubic at x_b displaced by u x̄² (nm) with its tangent turned by v x̄ (rad), x̄ =
+x_b (h − x_b)/h, so that both vanish at the element's nodes as a curvature jump's would (measured
+in analysis/proto_sharp_fused.py: unscaled, one Newton step near a node left a finite turn on a
+0.05 nm sub-element and the energy ×8); the tangent keeps the cubic's length (a free stretch there
+let a short sub-element absorb a jump of stretch at no cost: 2e-4 of the element's energy,
+analysis/proto_sharp_dynamics.py). The internal node is massless: z is fixed by ∂U/∂z = 0, which for
+ξ is the energetic law's f = 0 at the boundary. In the implicit solver z is a set of unknowns of
+the Newton iteration next to q (dynelastica/_dynamics/implicit_sharp.py).
+
+Scope of this first version (issue 13): one boundary, its rippled side towards s = 0 (a cantilever
+rippling from its clamp, the mode-1 ring-down and the tip and side loads of the default scenes);
+where the relaxed energy has more mixture (the Maxwell plateau of a large amplitude) the Gauss
+cells keep it. A boundary within ``NEAR`` h of a node is put on the node, where the mesh holds the
+curvature jump as it is (the cell energy); :func:`boundary_events` moves it on and off the nodes
+and books the energy of each such remap.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array
+
+from .._bending.phase_transforming import PhaseTransformingBending
+from .mesh import GAUSS_WEIGHTS, GAUSS_XI
+
+#: ξ is kept in [X_MIN, 1 − X_MIN] inside an iteration (a sub-element of zero length has no energy)
+X_MIN = 1e-3
+#: a boundary that comes within NEAR h of a node is put on the node (the mesh holds it there) …
+NEAR = 2e-3
+#: … and taken off a node into an element once its least-energy position there is ENTER h inside
+#: it and lowers the energy; looked for where the node's curvature is within LOOK of κ₁ (or κ₂)
+ENTER = 2e-3
+LOOK = 0.9
+#: iterations of the local solve that places a boundary in an element
+LOCAL_ITERATIONS = 30
+
+
+class SharpBoundary(eqx.Module):
+    """The sharp-boundary state of an energetic beam (the ``phase`` of its :class:`State`).
+
+    Attributes:
+        active: whether the boundary sits inside an element (else on the first node of
+            ``element``: the mesh holds it there; on node 0 there is none).
+        element: the element that holds it; the elements before it are rippled, those after smooth.
+        z: (ξ, u_x, u_y, v) of its internal node (module docstring); the boundary is at
+            s_b = (element + ξ) h.
+    """
+
+    active: Array
+    element: Array
+    z: Array
+
+    def __init__(self, active, element, z):
+        # stored as floats: diffrax interpolates the state linearly between steps for its saves;
+        # read back by rounding (``on``, ``index``)
+        self.active = jnp.asarray(active, dtype=float)
+        self.element = jnp.asarray(element, dtype=float)
+        self.z = jnp.asarray(z, dtype=float)
+
+    @property
+    def on(self):
+        """Whether a boundary sits inside an element (bool)."""
+        return self.active > 0.5
+
+    @property
+    def index(self):
+        """The element that holds it (int)."""
+        return jnp.round(self.element).astype(int)
+
+    @classmethod
+    def none(cls) -> SharpBoundary:
+        return cls(0.0, 0, jnp.array([0.5, 0.0, 0.0, 0.0]))
+
+
+def rippled_branch(bending: PhaseTransformingBending, kappa):
+    """C|κ|^a, continued below κ_s = κ_d/4 by A + ½ B' κ² matched to first order there (B' = a C
+    κ_s^(a−2), 1.6 B for a = 1.42): |κ|^a has an infinite second derivative at 0, and the Newton
+    iterations need finite Hessians. Stiffer than the smooth phase there, so that a short rippled
+    segment is never a cheap hinge; no equilibrium uses it (the rippled phase needs |M| ≥ M_m)."""
+    a, c = bending.exponent, bending.rippling_prefactor
+    ks = 0.25 * bending.transition_curvature
+    stiffness = a * c * ks ** (a - 2)
+    offset = c * ks**a - 0.5 * stiffness * ks**2
+    k = jnp.abs(kappa)
+    far = k > ks
+    return jnp.where(far, c * jnp.where(far, k, ks) ** a, offset + 0.5 * stiffness * kappa**2)
+
+
+def _shape(xi, length):
+    """N, dN/ds, d²N/ds² (…, 4) of a Hermite (sub-)element of ``length`` at local ξ."""
+    n = jnp.stack(
+        [
+            1 - 3 * xi**2 + 2 * xi**3,
+            length * (xi - 2 * xi**2 + xi**3),
+            3 * xi**2 - 2 * xi**3,
+            length * (xi**3 - xi**2),
+        ],
+        -1,
+    )
+    dn = jnp.stack(
+        [
+            (6 * xi**2 - 6 * xi) / length,
+            1 - 4 * xi + 3 * xi**2,
+            (6 * xi - 6 * xi**2) / length,
+            3 * xi**2 - 2 * xi,
+        ],
+        -1,
+    )
+    d2n = jnp.stack(
+        [(12 * xi - 6) / length**2, (6 * xi - 4) / length, (6 - 12 * xi) / length**2, (6 * xi - 2) / length],
+        -1,
+    )
+    return n, dn, d2n
+
+
+def _coefficients(a, b):
+    return jnp.stack([a[0:2], a[2:4], b[0:2], b[2:4]])
+
+
+def internal_node(dofs, h, z, origin: int = 0):
+    """The internal node (x, y, x', y') of the split element with nodes ``dofs`` (2, 4), its position
+    relative to the element's node ``origin`` (0 or 1): a sub-element of length ℓ ≪ h then takes
+    differences of O(ℓ), not of the absolute positions (from absolute ones a 5e-5 nm sub-element's
+    curvature would carry a roundoff of ~eps |r| / ℓ², 1 %)."""
+    relative = dofs.at[:, 0:2].add(-dofs[origin, 0:2])
+    coef = _coefficients(relative[0], relative[1])
+    n, dn, _ = _shape(z[0], h)
+    t = dn @ coef
+    bar = z[0] * (1 - z[0]) * h
+    turn = z[3] * bar
+    cos, sin = jnp.cos(turn), jnp.sin(turn)
+    return jnp.concatenate(
+        [n @ coef + z[1:3] * bar**2, jnp.stack([cos * t[0] - sin * t[1], sin * t[0] + cos * t[1]])]
+    )
+
+
+def _sub_element(beam, node_a, node_b, length, rippled: bool):
+    """Energy (aJ) of a Hermite sub-element of ``length`` nm on one branch (positions relative to
+    any origin: only their difference enters)."""
+    _, dn, d2n = _shape(jnp.asarray(GAUSS_XI), length)
+    coef = _coefficients(node_a.at[0:2].set(0.0), node_b.at[0:2].add(-node_a[0:2]))
+    d1, d2 = dn @ coef, d2n @ coef
+    stretch = jnp.sqrt(jnp.sum(d1**2, -1))
+    kappa = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / stretch**3
+    bending = beam.bending
+    w = rippled_branch(bending, kappa) if rippled else bending.smooth_energy(kappa)
+    return length * jnp.sum(GAUSS_WEIGHTS * (0.5 * beam.axial_stiffness * (stretch - 1.0) ** 2 + w))
+
+
+def split_energy(beam, dofs, z):
+    """Energy (aJ) of an element (nodes ``dofs`` (2, 4)) split at ξ = z[0], rippled on [0, x_b]."""
+    h = beam.mesh.element_length
+    start, end = dofs[0].at[0:2].set(0.0), dofs[1].at[0:2].set(0.0)
+    return _sub_element(beam, start, internal_node(dofs, h, z, 0), z[0] * h, True) + _sub_element(
+        beam, internal_node(dofs, h, z, 1), end, (1 - z[0]) * h, False
+    )
+
+
+def element_dofs(beam, q, element):
+    """(2, 4) DOFs of ``element`` (traced index) from the free coordinates ``q``."""
+    return jax.lax.dynamic_slice_in_dim(beam.assemble(q), element, 2, axis=0)
+
+
+def branch_element_energies(beam, q):
+    """Energy (aJ) of every element on the smooth and on the rippled branch, each (elements,)."""
+    _, d1, d2 = beam.mesh.interpolate(beam.assemble(q), GAUSS_XI)
+    stretch = jnp.sqrt(jnp.sum(d1**2, -1))
+    kappa = (d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]) / stretch**3
+    axial = 0.5 * beam.axial_stiffness * (stretch - 1.0) ** 2
+    weights = beam.mesh.element_length * GAUSS_WEIGHTS[None, :]
+    smooth = jnp.sum(weights * (axial + beam.bending.smooth_energy(kappa)), axis=1)
+    rippled = jnp.sum(weights * (axial + rippled_branch(beam.bending, kappa)), axis=1)
+    return smooth, rippled
+
+
+def sharp_energy(beam, q, boundary: SharpBoundary):
+    """U(q, z), aJ: the elements before the boundary's on the rippled branch, those after it on the
+    smooth one, its own split (active) or smooth (the boundary on its first node)."""
+    smooth, rippled = branch_element_energies(beam, q)
+    e = jnp.arange(beam.mesh.elements)
+    k = boundary.index
+    plain = jnp.sum(jnp.where(e < k, rippled, smooth))
+    own = split_energy(beam, element_dofs(beam, q, jnp.minimum(k, beam.mesh.elements - 1)), boundary.z)
+    return plain + jnp.where(boundary.on, own - smooth[jnp.minimum(k, beam.mesh.elements - 1)], 0.0)
+
+
+def position(beam, q, boundary: SharpBoundary):
+    """s_b, nm: inside the split element, or on its first node; 0 without a boundary, L for a tube
+    rippled throughout."""
+    return (boundary.index + jnp.where(boundary.on, boundary.z[0], 0.0)) * beam.mesh.element_length
+
+
+def rippled_length(beam, q, boundary: SharpBoundary):
+    """Reference length of rippled tube, nm: the rippled run [0, s_b]."""
+    return position(beam, q, boundary)
+
+
+def _end_curvatures(beam, q):
+    """|κ| at both ends of every element's cubic, (elements, 2)."""
+    _, d1, d2 = beam.mesh.interpolate(beam.assemble(q), np.array([0.0, 1.0]))
+    return jnp.abs(d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]) / jnp.sum(d1**2, -1) ** 1.5
+
+
+def saddle_free_step(g, hess, free):
+    """Newton step in Jacobi-scaled variables with the Hessian's eigenvalues in modulus (so it descends
+    also where the element energy is not convex in z), the variables where ``free`` is 0 held."""
+    g = g * free
+    hess = hess * free[:, None] * free[None, :] + jnp.diag(1.0 - free) * jnp.max(jnp.abs(jnp.diag(hess)))
+    scale = 1.0 / jnp.sqrt(jnp.maximum(jnp.abs(jnp.diag(hess)), 1e-300))
+    lam, vec = jnp.linalg.eigh(scale[:, None] * hess * scale[None, :])
+    lam = jnp.maximum(jnp.abs(lam), 1e-12 * jnp.max(jnp.abs(lam)))
+    return -scale * (vec @ ((vec.T @ (scale * g)) / lam)), g
+
+
+def place(beam, dofs, z0):
+    """The least energy of the split element over z at fixed nodes, ξ in [X_MIN, 1 − X_MIN] (held at
+    a bound the energy pushes it against): (z, converged)."""
+    energy = lambda z: split_energy(beam, dofs, z)  # noqa: E731
+    lo, hi = X_MIN, 1.0 - X_MIN
+
+    def body(state):
+        z, k, _ = state
+        e0, g = jax.value_and_grad(energy)(z)
+        held = ((z[0] <= lo) & (g[0] > 0)) | ((z[0] >= hi) & (g[0] < 0))
+        free = jnp.ones(4).at[0].set(jnp.where(held, 0.0, 1.0))
+        step, g = saddle_free_step(g, jax.hessian(energy)(z), free)
+        decrement = -(g @ step)
+
+        def trial(alpha):
+            new = z + alpha * step
+            return new.at[0].set(jnp.clip(new[0], lo, hi))
+
+        def worse(alpha):
+            return (alpha > 1e-6) & ~(energy(trial(alpha)) <= e0 + 1e-13 * jnp.abs(e0))
+
+        alpha = jax.lax.while_loop(worse, lambda a: 0.5 * a, jnp.asarray(1.0))
+        return trial(alpha), k + 1, decrement <= 1e-14 * jnp.abs(e0)
+
+    def cond(state):
+        _, k, done = state
+        return (k < LOCAL_ITERATIONS) & ~done
+
+    z, _, done = jax.lax.while_loop(cond, body, (z0, jnp.array(0), jnp.array(False)))
+    return z, done & jnp.all(jnp.isfinite(z))
+
+
+def boundary_events(beam, q, boundary: SharpBoundary):
+    """The boundary after a step ends at ``q``: (new boundary, energy released U(q, old) − U(q, new)).
+
+    - A boundary within NEAR h of a node of its element goes onto that node: the elements before
+      the node rippled, those after it smooth (the mesh holds the curvature jump at a node).
+    - A boundary on node n (n = 0: none yet) is looked at when the smooth side there is near M₀
+      (|κ| ≥ LOOK κ₁ at the start of element n: it may move into element n, or nucleate at the
+      clamp) or the rippled side near it (|κ| < κ₂/LOOK at the end of element n − 1: it may move
+      back into it). It is placed in that element by :func:`place` and taken there if it sits
+      ENTER h or more inside and lowers the energy; else it stays on the node.
+
+    The energy a move releases is booked (``phase_dissipated``): it is what the boundary, held on
+    the node for part of a step, did not do in that step (docs/benchmarks.md measures it).
+    """
+    n = beam.mesh.elements
+    k1, k2 = beam.bending.maxwell_curvatures
+    xi, k = boundary.z[0], boundary.index
+    node = jnp.where(xi > 0.5, k + 1, k)
+    leave = boundary.on & ((xi < NEAR) | (xi > 1.0 - NEAR))
+    ends = _end_curvatures(beam, q)
+    grow = (k < n) & (ends[jnp.minimum(k, n - 1), 0] >= LOOK * k1)
+    back = (k > 0) & (ends[jnp.maximum(k - 1, 0), 1] < k2 / LOOK)
+    look = ~boundary.on & (grow | back)
+    candidate = jnp.clip(jnp.where(grow, k, k - 1), 0, n - 1)
+    guess = jnp.array([0.5, 0.0, 0.0, 0.0])
+    smooth, rippled = branch_element_energies(beam, q)
+
+    def placed(_):
+        dofs = element_dofs(beam, q, candidate)
+        z, ok = place(beam, dofs, guess)
+        # the split element against the same element on the node's side of it
+        lower = split_energy(beam, dofs, z) < jnp.where(grow, smooth[candidate], rippled[candidate])
+        take = ok & lower & (z[0] >= ENTER) & (z[0] <= 1.0 - ENTER)
+        return SharpBoundary(take, jnp.where(take, candidate, k), jnp.where(take, z, guess))
+
+    def kept(_):
+        return SharpBoundary(boundary.on & ~leave, jnp.where(leave, node, k), boundary.z)
+
+    new = jax.lax.cond(look, placed, kept, None)
+    released = sharp_energy(beam, q, boundary) - sharp_energy(beam, q, new)
+    return new, released
+
+
+def initial_boundary(beam, q):
+    """The boundary of a start at ``q``: on the node after the elements rippled at both ends from
+    s = 0, then moved into an element by :func:`boundary_events` if it lowers the energy there."""
+    k2 = beam.bending.maxwell_curvatures[1]
+    run = jnp.sum(jnp.cumprod(jnp.all(_end_curvatures(beam, q) >= k2, axis=1)))
+    return boundary_events(beam, q, SharpBoundary(0.0, run, jnp.array([0.5, 0.0, 0.0, 0.0])))[0]

@@ -1,0 +1,86 @@
+"""The sharp phase boundary of the energetic law (dynelastica/_beam/sharp.py, _dynamics/implicit_sharp.py)."""
+
+from __future__ import annotations
+
+import functools
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import dynelastica as d
+from dynelastica._beam import sharp
+from dynelastica._dynamics.implicit import ImplicitMidpoint
+from dynelastica._dynamics.initial import mode_state, transverse_modes
+
+TUBE = d.Tube.from_preset("20-walled")
+
+
+@functools.cache
+def sharp_system(elements: int = 4):
+    return d.dynamic_beam(TUBE, "energetic", 200.0, elements, boundaries="sharp")
+
+
+def bent_element(system):
+    """Element 0's DOFs in the 25 nm mode-1 shape (its clamp past M₀)."""
+    beam = system.beam
+    return sharp.element_dofs(beam, mode_state(beam, 1, 25.0), 0)
+
+
+def test_split_element_tends_to_the_branch_elements_at_its_nodes():
+    system = sharp_system()
+    beam = system.beam
+    q = mode_state(beam, 1, 25.0)
+    smooth, rippled = sharp.branch_element_energies(beam, q)
+    dofs = bent_element(system)
+    at_start = sharp.split_energy(beam, dofs, jnp.array([1e-7, 0.0, 0.0, 0.0]))
+    at_end = sharp.split_energy(beam, dofs, jnp.array([1.0 - 1e-7, 0.0, 0.0, 0.0]))
+    # the other branch's sub-element of 1e-7 h: measured 1.0e-7 and 4e-8 relative
+    assert abs(at_start / smooth[0] - 1) < 1e-6
+    assert abs(at_end / rippled[0] - 1) < 1e-6
+
+
+def test_split_energy_is_translation_invariant_on_short_sub_elements():
+    # the sub-elements take differences of relative positions: a rigid shift of 1e3 nm leaves the
+    # energy of a boundary 5e-5 nm from a node unchanged (absolute positions: ~eps |r| / ℓ² in κ)
+    system = sharp_system()
+    beam = system.beam
+    dofs = bent_element(system)
+    shifted = dofs.at[:, 0:2].add(jnp.array([1e3, -2e3]))
+    for xi in (1e-6, 0.3, 1.0 - 1e-6):
+        z = jnp.array([xi, 2e-3, -1e-3, 5e-4])
+        a, b = sharp.split_energy(beam, dofs, z), sharp.split_energy(beam, shifted, z)
+        assert abs(b / a - 1) < 1e-12
+
+
+def test_sharp_ring_down_closes_its_energy_audit_and_annihilates_at_the_clamp():
+    system = sharp_system()
+    beam = system.beam
+    period = 2 * np.pi / float(transverse_modes(beam)[0][0])
+    y0 = d.initial_state(system, mode_state(beam, 1, 25.0))
+    assert float(y0.phase.active) == 1.0 and 0 < float(y0.phase.z[0]) < 1
+    run = d.simulate(
+        system, y0, 0.4 * period, saves=41, solver=ImplicitMidpoint(), dt=period / 100, progress=False
+    )
+    assert run.status == d.Status.COMPLETE
+    assert run.relative_imbalance < 1e-9  # measured 2.5e-10, the remap at the annihilation booked
+    out = {k: np.asarray(v) for k, v in run.outputs.items()}
+    # the rippled length is the boundary's position itself, inside element 0 while it exists
+    np.testing.assert_array_equal(out["rippled_length"], out["boundary"])
+    assert 5.0 < out["boundary"].max() < beam.mesh.element_length
+    # past M(0) = M₀ (at ~0.12 of a period: a tip amplitude 0.74 of the start) it has left (the
+    # clamp's moment fluctuates with the higher modes: at 0.38 periods a 0.15 nm boundary came back)
+    assert np.all(out["boundary"][14:20] == 0.0)
+    # the remaps (the annihilation's, the blip's): measured 0.053 aJ in all, 3e-4 of U₀
+    assert 0 < out["phase_dissipated"][-1] < 1e-3 * out["elastic"][0]
+
+
+def test_sharp_boundaries_are_refused_where_they_are_not_implemented():
+    with pytest.raises(d.DynelasticaError, match="energetic law only"):
+        d.dynamic_beam(TUBE, "frictional", 200.0, 4, boundaries="sharp")
+    with pytest.raises(d.DynelasticaError, match="must be"):
+        d.dynamic_beam(TUBE, "energetic", 200.0, 4, boundaries="sharpest")
+    system = sharp_system()
+    y0 = d.initial_state(system, mode_state(system.beam, 1, 25.0))
+    with pytest.raises(d.DynelasticaError, match="needs the implicit solver"):
+        d.simulate(system, y0, 10.0, saves=2, progress=False)
