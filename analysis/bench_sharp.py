@@ -8,15 +8,17 @@ dynelastica/_dynamics/implicit_sharp.py). Printed, each part measured in this ru
    cantilever), mode 1 from rest at 25 nm, T₁/100, ``--steps`` steps, the end state only saved
    (analysis/bench_implicit.py's timing: median of its repeats, second call), with the Newton
    iterations per step.
-2. The slow ramp of issue 13 (runs/slow_ramp_energetic.toml at ``--ramp-elements``, implicit): each
-   representation's run status, the largest deviation of the load-point deflection from the static
-   path over the path points the run reached, the deflection and rippled length at 22 / 25 nN
-   against the static ones, the energy booked at the boundary's moves on and off nodes (sharp), and
-   the wall time.
-3. The mode-1 ring-down at 25 nm (T₁/``--per-period``, 2 periods): the energy the sharp
-   boundary's moves booked, as a fraction of U₀, and how many times it entered and left an element.
+2. The slow ramp of issue 13 (runs/slow_ramp_energetic.toml at each of ``--ramp-elements``,
+   implicit): each representation's run status, the largest deviation of the load-point deflection
+   from the static path over the path points the run reached (and over those above 5 nN: the ramp's
+   start rings in the harmonic range with either representation), the deflection's deviation and
+   the rippled length's error (nm) at 22 / 25 nN, the energy the sharp boundary booked, the wall time.
+3. The mode-1 ring-down at 25 nm (implicit, T₁/``--per-period``, 3.2 periods), cells and sharp:
+   B_eff/B = (ω/ω₁)² from the tip's zero crossings, the energy the sharp boundary's moves booked
+   (a fraction of U₀), its nucleations (saves where the rippled length rises past 1e-3 h), and the
+   energy audit.
 
-Usage: python analysis/bench_sharp.py [--elements 4 8 16] [--steps 200] [--ramp-elements 12]
+Usage: python analysis/bench_sharp.py [--elements 4 8 16] [--steps 200] [--ramp-elements 12 24]
        [--per-period 400]
 """
 
@@ -29,6 +31,7 @@ import numpy as np
 from bench_implicit import _timed
 
 import dynelastica as d
+import dynelastica.resonance as dr
 from dynelastica._dynamics.implicit import ImplicitMidpoint
 from dynelastica._dynamics.initial import mode_state, transverse_modes
 
@@ -58,71 +61,86 @@ def cost(elements, steps: int) -> None:
         print(f"{n:3d} {c:9.1f} {ci:5.2f} {s:9.1f} {si:5.2f} {s / c:6.2f}", flush=True)
 
 
-def ramp(elements: int) -> None:
-    text = open("runs/slow_ramp_energetic.toml").read().replace("elements = 48", f"elements = {elements}")
-    print(f"2. slow ramp (runs/slow_ramp_energetic.toml), {elements} elements, implicit")
+def ramp(meshes) -> None:
+    text = open("runs/slow_ramp_energetic.toml").read()
+    print("2. slow ramp (runs/slow_ramp_energetic.toml), implicit; dev = load-point deflection / static − 1")
     print(
-        f"{'boundaries':>10} {'status':>9} {'reached nN':>10} {'max dev':>8} {'dev 22':>8} {'dev 25':>8} "
-        f"{'ℓ err 22 nm':>11} {'ℓ err 25 nm':>11} {'remap aJ':>9} {'wall s':>7}"
+        f"{'el':>3} {'boundaries':>10} {'status':>9} {'reached':>7} {'max dev':>8} {'at nN':>6} {'max F>5':>8} "
+        f"{'at nN':>6} {'dev 22':>9} {'dev 25':>9} {'ℓ err 22':>8} {'ℓ err 25':>8} {'booked aJ':>9} {'wall s':>6}"
     )
-    for boundaries in ("cells", "sharp"):
-        scene = d.parse_scene(
-            text.replace(
-                "duration = 1.0e6",
-                f'duration = 1.0e6\nboundaries = "{boundaries}"\nsolver = "implicit"\nprogress = false',
+    for elements in meshes:
+        for boundaries in ("cells", "sharp"):
+            scene = d.parse_scene(
+                text.replace("elements = 48", f"elements = {elements}").replace(
+                    "duration = 1.0e6",
+                    f'duration = 1.0e6\nboundaries = "{boundaries}"\nsolver = "implicit"\nprogress = false',
+                )
             )
-        )
-        start = time.perf_counter()
-        result = d.solve_scene(scene)
-        wall = time.perf_counter() - start
-        static = np.asarray(result.static.deflection)
-        rippled_static = np.asarray(result.static.rippled_length)
-        force, deflection = np.asarray(result.path["force"]), np.asarray(result.path["deflection"])
-        m = deflection.size
-        dev = deflection / static[:m] - 1
-        loaded = force > 1.0  # the first points carry no load: relative errors of ~0
-        row = [boundaries, result.status.value, f"{force[-1]:.1f}", f"{np.max(np.abs(dev[loaded])):.2e}"]
-        for f_target in (22.0, 25.0):
-            i = int(np.argmin(np.abs(force - f_target)))
-            row.append(f"{dev[i]:+.2e}" if abs(force[i] - f_target) < 0.5 else "—")
-        for f_target in (22.0, 25.0):
-            i = int(np.argmin(np.abs(force - f_target)))
-            ok = abs(force[i] - f_target) < 0.5
-            row.append(f"{result.path['rippled_length'][i] - rippled_static[i]:+.3f}" if ok else "—")
-        outputs = result.trajectory.outputs
-        remap = float(np.asarray(outputs["phase_dissipated"])[-1]) if boundaries == "sharp" else float("nan")
-        print(
-            f"{row[0]:>10} {row[1]:>9} {row[2]:>10} {row[3]:>8} {row[4]:>8} {row[5]:>8} {row[6]:>11} {row[7]:>11} "
-            f"{remap:9.2e} {wall:7.1f}",
-            flush=True,
-        )
-        if result.message:
-            print(f"           {result.message[:160]}")
+            start = time.perf_counter()
+            result = d.solve_scene(scene)
+            wall = time.perf_counter() - start
+            static = np.asarray(result.static.deflection)
+            rippled_static = np.asarray(result.static.rippled_length)
+            force, deflection = np.asarray(result.path["force"]), np.asarray(result.path["deflection"])
+            rippled = np.asarray(result.path["rippled_length"])
+            m = deflection.size
+            loaded = force > 1.0  # the first points carry no load (0/0)
+            dev = np.where(loaded, deflection / np.where(loaded, static[:m], 1.0) - 1, 0.0)
+            i_all = int(np.argmax(np.abs(dev)))
+            i_5 = int(np.argmax(np.abs(np.where(force > 5.0, dev, 0.0))))
+            cells = []
+            for values in (dev, rippled - rippled_static[:m]):
+                for f_target in (22.0, 25.0):
+                    i = int(np.argmin(np.abs(force - f_target)))
+                    cells.append(values[i] if abs(force[i] - f_target) < 0.5 else np.nan)
+            outputs = result.trajectory.outputs
+            booked = float(np.asarray(outputs["phase_dissipated"])[-1]) if boundaries == "sharp" else np.nan
+            print(
+                f"{elements:3d} {boundaries:>10} {result.status.value:>9} {force[-1]:7.1f} {abs(dev[i_all]):8.2e} "
+                f"{force[i_all]:6.1f} {abs(dev[i_5]):8.2e} {force[i_5]:6.1f} {cells[0]:+9.2e} {cells[1]:+9.2e} "
+                f"{cells[2]:+8.3f} {cells[3]:+8.3f} {booked:9.2e} {wall:6.1f}",
+                flush=True,
+            )
+            if result.message:
+                print(f"    {result.message[:160]}")
 
 
-def ring_down(elements, per_period: int) -> None:
+def ring_down(elements, per_period: int, periods: float = 3.2) -> None:
     print(
-        f"3. sharp ring-down, mode 1 at 25 nm, T1/{per_period}, 2 periods: energy booked at the boundary's moves"
+        f"3. ring-down, mode 1 at 25 nm, implicit T1/{per_period}, {periods:g} periods: B_eff/B = (ω/ω1)² "
+        "(zero crossings of the tip), and for the sharp one the energy its moves booked and its nucleations"
     )
-    print(f"{'el':>3} {'status':>9} {'booked/U0':>10} {'entries':>8} {'audit':>9}")
+    print(
+        f"{'el':>3} {'cells B/B':>10} {'sharp':>9} {'B_eff/B':>10} {'booked/U0':>10} {'nucl.':>6} {'audit':>9}"
+    )
     for n in elements:
-        system = d.dynamic_beam(TUBE, "energetic", 200.0, n, boundaries="sharp")
-        period = _period(system)
-        y0 = d.initial_state(system, mode_state(system.beam, 1, 25.0))
-        run = d.simulate(
-            system,
-            y0,
-            2 * period,
-            saves=2 * per_period + 1,
-            solver=ImplicitMidpoint(),
-            dt=period / per_period,
-            progress=False,
-        )
-        out = {k: np.asarray(v) for k, v in run.outputs.items()}
-        inside = out["boundary"] % system.beam.mesh.element_length > 0
-        entries = int(np.sum(inside[1:] & ~inside[:-1]))
+        row = []
+        for boundaries in ("cells", "sharp"):
+            system = d.dynamic_beam(TUBE, "energetic", 200.0, n, boundaries=boundaries)
+            period = _period(system)
+            y0 = d.initial_state(system, mode_state(system.beam, 1, 25.0))
+            run = d.simulate(
+                system,
+                y0,
+                periods * period,
+                saves=int(periods * per_period) + 1,
+                solver=ImplicitMidpoint(),
+                dt=period / per_period,
+                progress=False,
+            )
+            out = {k: np.asarray(v) for k, v in run.outputs.items()}
+            try:
+                omega = dr.zero_crossing_frequency(np.asarray(run.time), out["tip_displacement"][:, 1])
+                ratio = (omega * period / (2 * np.pi)) ** 2
+            except d.DynelasticaError:  # a failed run may hold fewer than two periods
+                ratio = float("nan")
+            row.append((run, out, ratio))
+        (_, _, cells), (run, out, sharp) = row
+        rippled = out["rippled_length"] > 1e-3 * system.beam.mesh.element_length
+        nucleations = int(np.sum(rippled[1:] & ~rippled[:-1]))
+        booked = out["phase_dissipated"][-1] / out["elastic"][0]
         print(
-            f"{n:3d} {run.status.value:>9} {out['phase_dissipated'][-1] / out['elastic'][0]:10.2e} {entries:8d} "
+            f"{n:3d} {cells:10.7f} {run.status.value:>9} {sharp:10.7f} {booked:10.2e} {nucleations:6d} "
             f"{run.relative_imbalance:9.1e}",
             flush=True,
         )
@@ -132,7 +150,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--elements", type=int, nargs="+", default=[4, 8, 16])
     parser.add_argument("--steps", type=int, default=200)
-    parser.add_argument("--ramp-elements", type=int, default=12)
+    parser.add_argument("--ramp-elements", type=int, nargs="+", default=[12, 24])
     parser.add_argument("--per-period", type=int, default=400)
     args = parser.parse_args()
     cost(args.elements, args.steps)

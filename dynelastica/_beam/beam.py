@@ -198,7 +198,9 @@ class Beam(eqx.Module):
         # slices, not coordinates()' gather: with it XLA fused otherwise and the orbits' last bits moved
         return jnp.concatenate([out[0, free0], out[1:].reshape(-1)])
 
-    def element_stiffness(self, q: Float[Array, " dofs"], phase=None) -> Float[Array, "elements 8 8"]:
+    def element_stiffness(
+        self, q: Float[Array, " dofs"], phase=None, bending_density=None
+    ) -> Float[Array, "elements 8 8"]:
         """Per-element Hessians of the elastic energy at ``q`` over (node a DOFs, node b DOFs), nN/nm
         on positions (fixed DOFs included: the caller drops them); equal to ``jax.hessian`` of
         :meth:`element_energy`.
@@ -207,11 +209,22 @@ class Beam(eqx.Module):
         point (4 forward-over-reverse passes over all points at once: the density is separable, so an
         all-ones tangent in one component gives that column everywhere) and B the constant Hermite
         basis; measured 4× faster than vmapping jax.hessian over the 8 element DOFs.
+        ``bending_density``: w(κ) at the Gauss points (elements, gauss) in place of the law's (the
+        branch energies of a sharp boundary, dynelastica/_beam/sharp.py).
         """
         h = self.mesh.element_length
         _, d1, d2 = self.mesh.interpolate(self.assemble(q), GAUSS_XI)
         z = (d1[..., 0], d1[..., 1], d2[..., 0], d2[..., 1])
-        grad = jax.grad(lambda *z: jnp.sum(self._point_energy_density(*z, phase)), argnums=(0, 1, 2, 3))
+        if bending_density is None:
+            density = self._point_energy_density
+        else:
+
+            def density(d1x, d1y, d2x, d2y, _):
+                stretch = jnp.sqrt(d1x**2 + d1y**2)
+                curvature = (d1x * d2y - d1y * d2x) / stretch**3
+                return 0.5 * self.axial_stiffness * (stretch - 1.0) ** 2 + bending_density(curvature)
+
+        grad = jax.grad(lambda *z: jnp.sum(density(*z, phase)), argnums=(0, 1, 2, 3))
         columns = [
             jax.jvp(grad, z, tuple(jnp.full_like(z[0], float(i == j)) for j in range(4)))[1] for i in range(4)
         ]

@@ -39,14 +39,9 @@ from jaxtyping import Array
 from .._bending.phase_transforming import PhaseTransformingBending
 from .mesh import GAUSS_WEIGHTS, GAUSS_XI
 
-#: ξ is kept in [X_MIN, 1 − X_MIN] inside an iteration (a sub-element of zero length has no energy)
-X_MIN = 1e-3
-#: a boundary that comes within NEAR h of a node is put on the node (the mesh holds it there) …
-NEAR = 2e-3
-#: … and taken off a node into an element once its least-energy position there is ENTER h inside
-#: it and lowers the energy; looked for where the node's curvature is within LOOK of κ₁ (or κ₂)
-ENTER = 2e-3
-LOOK = 0.9
+#: ξ is kept in [X_MIN, 1 − X_MIN] (a sub-element of zero length has no energy); at s = 0 a
+#: boundary waits at X_MIN h (5e-4 nm on 50 nm elements) before it nucleates
+X_MIN = 1e-5
 #: iterations of the local solve that places a boundary in an element
 LOCAL_ITERATIONS = 30
 
@@ -189,6 +184,19 @@ def branch_element_energies(beam, q):
     return smooth, rippled
 
 
+def branch_element_stiffness(beam, q, boundary: SharpBoundary):
+    """Element Hessians (elements, 8, 8) with the branch of each element: rippled before the
+    boundary's element, smooth from it on (its own block is replaced by the caller). Measured: the
+    relaxed law's Hessians here (zero bending stiffness on the Maxwell plateau, where the smooth
+    branch has B) left the first 8-element step's Newton iteration stalled at |R|² = 2e2."""
+    rippled = (jnp.arange(beam.mesh.elements) < boundary.index)[:, None]
+
+    def density(kappa):
+        return jnp.where(rippled, rippled_branch(beam.bending, kappa), beam.bending.smooth_energy(kappa))
+
+    return beam.element_stiffness(q, bending_density=density)
+
+
 def sharp_energy(beam, q, boundary: SharpBoundary):
     """U(q, z), aJ: the elements before the boundary's on the rippled branch, those after it on the
     smooth one, its own split (active) or smooth (the boundary on its first node)."""
@@ -263,49 +271,39 @@ def place(beam, dofs, z0):
 def boundary_events(beam, q, boundary: SharpBoundary):
     """The boundary after a step ends at ``q``: (new boundary, energy released U(q, old) − U(q, new)).
 
-    - A boundary within NEAR h of a node of its element goes onto that node: the elements before
-      the node rippled, those after it smooth (the mesh holds the curvature jump at a node).
-    - A boundary on node n (n = 0: none yet) is looked at when the smooth side there is near M₀
-      (|κ| ≥ LOOK κ₁ at the start of element n: it may move into element n, or nucleate at the
-      clamp) or the rippled side near it (|κ| < κ₂/LOOK at the end of element n − 1: it may move
-      back into it). It is placed in that element by :func:`place` and taken there if it sits
-      ENTER h or more inside and lowers the energy; else it stays on the node.
-
-    The energy a move releases is booked (``phase_dissipated``): it is what the boundary, held on
-    the node for part of a step, did not do in that step (docs/benchmarks.md measures it).
+    First z is moved to the least energy of the split element at ``q`` (the step's z1 = 2 z_mid − z0
+    is within O(Δt²) of it). The step's Newton iteration keeps ξ inside [X_MIN, 1 − X_MIN], held at a
+    bound that the energy pushes it against. A boundary held at its element's far end passes into the next element
+    (at ξ = X_MIN), one held at its near end into the previous one (at 1 − X_MIN); at s = 0 it waits
+    at X_MIN: it nucleates there, continuously, once the clamp's driving force is positive, and
+    annihilates there. Either side of a node the two states differ by sub-elements of X_MIN h; the
+    energy a move releases is booked (``phase_dissipated``).
     """
     n = beam.mesh.elements
-    k1, k2 = beam.bending.maxwell_curvatures
-    xi, k = boundary.z[0], boundary.index
-    node = jnp.where(xi > 0.5, k + 1, k)
-    leave = boundary.on & ((xi < NEAR) | (xi > 1.0 - NEAR))
-    ends = _end_curvatures(beam, q)
-    grow = (k < n) & (ends[jnp.minimum(k, n - 1), 0] >= LOOK * k1)
-    back = (k > 0) & (ends[jnp.maximum(k - 1, 0), 1] < k2 / LOOK)
-    look = ~boundary.on & (grow | back)
-    candidate = jnp.clip(jnp.where(grow, k, k - 1), 0, n - 1)
-    guess = jnp.array([0.5, 0.0, 0.0, 0.0])
-    smooth, rippled = branch_element_energies(beam, q)
-
-    def placed(_):
-        dofs = element_dofs(beam, q, candidate)
-        z, ok = place(beam, dofs, guess)
-        # the split element against the same element on the node's side of it
-        lower = split_energy(beam, dofs, z) < jnp.where(grow, smooth[candidate], rippled[candidate])
-        take = ok & lower & (z[0] >= ENTER) & (z[0] <= 1.0 - ENTER)
-        return SharpBoundary(take, jnp.where(take, candidate, k), jnp.where(take, z, guess))
-
-    def kept(_):
-        return SharpBoundary(boundary.on & ~leave, jnp.where(leave, node, k), boundary.z)
-
-    new = jax.lax.cond(look, placed, kept, None)
+    k = boundary.index
+    # z1 = 2 z_mid − z0 of the step, moved to the least energy at q (from there: a few iterations)
+    z1, _ = place(beam, element_dofs(beam, q, k), boundary.z)
+    xi = z1[0]
+    up = (xi >= 1.0 - X_MIN) & (k < n - 1)
+    down = (xi <= X_MIN) & (k > 0)
+    z = jnp.where(
+        up,
+        jnp.array([X_MIN, 0.0, 0.0, 0.0]),
+        jnp.where(down, jnp.array([1.0 - X_MIN, 0.0, 0.0, 0.0]), z1),
+    )
+    new = SharpBoundary(boundary.active, k + up.astype(int) - down.astype(int), z)
     released = sharp_energy(beam, q, boundary) - sharp_energy(beam, q, new)
     return new, released
 
 
 def initial_boundary(beam, q):
-    """The boundary of a start at ``q``: on the node after the elements rippled at both ends from
-    s = 0, then moved into an element by :func:`boundary_events` if it lowers the energy there."""
-    k2 = beam.bending.maxwell_curvatures[1]
-    run = jnp.sum(jnp.cumprod(jnp.all(_end_curvatures(beam, q) >= k2, axis=1)))
-    return boundary_events(beam, q, SharpBoundary(0.0, run, jnp.array([0.5, 0.0, 0.0, 0.0])))[0]
+    """The boundary of a start at ``q``: in the element where the curvature of the (unsplit) cubic
+    first falls below κ₁ from s = 0 (where M = M₀ on the smooth side), at the least energy of that
+    element at fixed nodes (:func:`place`); at X_MIN of element 0 for a start below rippling.
+    Measured: the first element not rippled at both ends instead put the 8-element 25 nm start's
+    boundary at 13.7 nm, with the smooth element after it past M₀, and the first step failed."""
+    k1 = beam.bending.maxwell_curvatures[0]
+    below = _end_curvatures(beam, q)[:, 1] < k1
+    element = jnp.where(jnp.any(below), jnp.argmax(below), beam.mesh.elements - 1)
+    z, _ = place(beam, element_dofs(beam, q, element), jnp.array([0.5, 0.0, 0.0, 0.0]))
+    return SharpBoundary(1.0, element, z)

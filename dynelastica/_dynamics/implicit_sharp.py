@@ -1,18 +1,20 @@
 """The implicit midpoint step with a sharp boundary's internal variables as unknowns (implicit.py, issue 13).
 
-The split element's z (dynelastica/_beam/sharp.py) is a massless coordinate: with x = (q, z) and the
+The split element's z (dynelastica/_beam/sharp.py) is a massless coordinate. With x = (q, z) and the
 mass metric diag(M, 0), Gonzalez's discrete gradient of U(q, z) is ∇U(x_mid) + g (MΔq, 0) with
-g = (U(x1) − U(x0) − ∇U(x_mid)·Δx)/(ΔqᵀMΔq), so the step's equations are
+g = (U(x1) − U(x0) − ∇U(x_mid)·Δx)/(ΔqᵀMΔq). The unknowns are q1 and z_mid, and the equations are
 
-    R_q = (2/h + γ) M Δq − 2 p0 + h (∇_q U(x_mid) + g MΔq − F_ext) = 0,    R_z = ∇_z U(x_mid) = 0,
+    R_q = (2/h + γ) M Δq − 2 p0 + h (∇_q U(x_mid) + g MΔq − F_ext) = 0,    R_z = ∇_z U(q_mid, z_mid) = 0,
 
-x_mid = (q_mid, (z0 + z1)/2). Then Δq·(∇_q U + g MΔq) = U(x1) − U(x0) − Δz·R_z = U(x1) − U(x0): the
-energy audit closes exactly as without the boundary, and R_z = 0 is the energetic law's f = 0 at the
-boundary (and the internal node's equilibrium) at mid-step. z lives in one element, so Newton
-condenses it there: that element's 8×8 block of J becomes (h/2)(K_qq − K_qz K_zz⁻¹ K_zq) + c M_e,
-and J stays block tridiagonal (O(N)); the 12×12 Hessian of that element is the only extra work of an
-iteration. The rank-one part of the discrete gradient is kept for q only (its z part is the
-quasi-Newton approximation ∂g/∂z1 ≈ 0, exact at the solution where R_z = 0).
+with z1 = 2 z_mid − z0 (ξ kept in its element). Then Δq·(∇_q U + g MΔq) = U(x1) − U(x0) − Δz·R_z =
+U(x1) − U(x0): the energy audit closes exactly as without the boundary, whatever z1 is, and R_z = 0 is
+the energetic law's f = 0 at the boundary (and the internal node's equilibrium) at mid-step.
+After the step z1 is moved to the least energy at q1 (dynelastica/_beam/sharp.py,
+:func:`boundary_events`), so the midpoint rule's alternating error in an algebraic variable
+does not build up. That move releases U(q1, 2 z_mid − z0) − U(q1, z1*) ≥ 0, which is booked.
+z lives in one element, so Newton condenses it there: that element's 8×8 block of J becomes
+c M_e + (h/2)(K_qq − K_qz K_zz⁻¹ K_zq), J stays block tridiagonal (O(N)), and the 12×12 Hessian of
+that element is the one extra piece of an iteration.
 """
 
 from __future__ import annotations
@@ -22,94 +24,120 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array
 
-from .._beam.sharp import X_MIN, SharpBoundary, element_dofs, sharp_energy, split_energy
+from .._beam.sharp import (
+    X_MIN,
+    SharpBoundary,
+    branch_element_stiffness,
+    element_dofs,
+    sharp_energy,
+    split_energy,
+)
 from .banded import FACTORISATIONS
 from .newton import _Attempt, _Residual
 
 
 class _SharpResidual(_Residual):
     rm: Array  # ∇_z U(q_mid, z_mid), aJ per unit of each z (held components 0)
-    r1: Array  # ∇_z U(q1, z1)
     free_m: Array  # 1 where a component of z_mid is free, 0 where ξ is held at a bound
-    free_1: Array
+    w_m: Array  # ∂g/∂z_mid: the discrete gradient's rank-one part in z
 
 
 class _SharpFactors(eqx.Module):
     factors: object  # the condensed J's factorisation
-    coupling: Array  # K_qz (8, 4) of the split element at x_mid (held rows of z zeroed)
+    coupling: Array  # K_qz (8, 4) of the split element at x_mid (held columns zeroed)
     inverse: Array  # K_zz⁻¹ (4, 4) there (the identity without a boundary)
-    coupling1: Array  # the same at (q1, z1)
-    inverse1: Array
 
 
-def _held(z, grad):
-    """1 where z is free, 0 where ξ is at a bound that the energy pushes it against: then the whole
-    internal node is held (at x̄ = X_MIN h it barely acts and its variables are ill-determined:
-    measured, u swung by ±60 between iterations and the update test never passed); the boundary goes
-    onto the node after the step (:func:`boundary_events`)."""
-    held = ((z[0] <= X_MIN) & (grad[0] > 0)) | ((z[0] >= 1.0 - X_MIN) & (grad[0] < 0))
-    return jnp.where(held, 0.0, 1.0) * jnp.ones(4)
+#: within NEAR h of a node, ξ moves only by the least energy after each step (:func:`_held`)
+NEAR = 0.02
+
+
+def _held(z, grad, z0, stuck):
+    """1 where z is free, 0 where it is held. ξ is held for the whole step where it starts within NEAR
+    of a bound (measured: Newton failed from ξ = 2e-4 and 2.5e-3, where the split element's energy is
+    concave in ξ):
+    a boundary waiting at a node enters an element by :func:`boundary_events`' least energy after the
+    step, with its internal node free, which has no barrier (measured, dE/dξ = −7.6 aJ at ξ = 1e-4
+    on the 19.5 nm clamp element), where a Newton iteration from the bound measured stalling, its
+    direction in ξ outwards while the energy pulled inwards. It is held from the iteration where it
+    reaches a bound on (``stuck``: a held set that only grows, so that the iteration converges; the
+    boundary then passes the node after the step). With ξ, the internal node is held: at x̄ → 0 it
+    barely acts (measured: u swung to 20 at ξ = 1e-5 and Newton crawled)."""
+    start = (z0[0] <= NEAR) | (z0[0] >= 1.0 - NEAR)
+    pushed = ((z[0] <= X_MIN) & (grad[0] > 0)) | ((z[0] >= 1.0 - X_MIN) & (grad[0] < 0))
+    return jnp.where(start | pushed | stuck, 0.0, 1.0) * jnp.ones(4)
+
+
+def _scaled_inverse(k):
+    """|K|⁻¹ by Jacobi scaling, the eigenvalues in modulus. Scaling: the internal node's axial
+    stiffness falls as ξ³ towards a node (1.6e-2 against 6.6e2 for ξ at ξ = 1e-4) while the scaled
+    matrix keeps a condition of ~14. Modulus: near a node the split element's energy is concave in ξ
+    (measured: the exact direction took ξ from 2.5e-3 to the node while the energy pulled it inwards,
+    and the line search stalled), so z's Newton direction is made to descend in z."""
+    d = 1.0 / jnp.sqrt(jnp.maximum(jnp.abs(jnp.diag(k)), 1e-300))
+    w, v = jnp.linalg.eigh(d[:, None] * k * d[None, :])
+    w = jnp.maximum(jnp.abs(w), 1e-12 * jnp.max(jnp.abs(w)))
+    return d[:, None] * ((v / w[None, :]) @ v.T) * d[None, :]
+
+
+def _clip(z):
+    return z.at[0].set(jnp.clip(z[0], X_MIN, 1.0 - X_MIN))
 
 
 class _SharpAttempt(_Attempt):
-    """One attempt with the unknown x1 = (q1, z_mid, z1)."""
+    """One attempt with the unknown x1 = (q1, z_mid) (and whether ξ is stuck at a bound)."""
 
     def _energy(self, q, z):
         b = self.phase0
         return sharp_energy(self.step.system.beam, q, SharpBoundary(b.active, b.element, z))
 
+    def _end(self, z_mid):
+        return _clip(2.0 * z_mid - self.phase0.z)
+
     def start(self, predictor):
-        return predictor, self.phase0.z, self.phase0.z
+        return predictor, self.phase0.z, jnp.array(False)
 
     def split(self, x):
         b = self.phase0
-        return x[0], SharpBoundary(b.active, b.element, x[2])
+        return x[0], SharpBoundary(b.active, b.element, self._end(x[1]))
 
     def advance(self, x, alpha, delta):
-        def clip(z):
-            return z.at[0].set(jnp.clip(z[0], X_MIN, 1.0 - X_MIN))
-
-        layout = self.step.layout
-        return (
-            x[0] + alpha * layout.free(delta[0]),
-            clip(x[1] + alpha * delta[1]),
-            clip(x[2] + alpha * delta[2]),
-        )
-
-    def _z_weight(self):
-        h = self.step.system.beam.mesh.element_length
-        # nm per unit z: ξ h; the internal node's displacement u x̄² and turn v x̄ (x̄ ≤ h/4)
-        return jnp.array([h, h**2 / 16, h**2 / 16, h**2 / 4])
+        # x = (q1, z_mid, ξ stuck at a bound); ξ sticks once a step takes it to a bound
+        z = x[1] + alpha * delta[1]
+        stuck = x[2] | (z[0] <= X_MIN) | (z[0] >= 1.0 - X_MIN)
+        return x[0] + alpha * self.step.layout.free(delta[0]), _clip(z), stuck
 
     def size(self, delta):
-        w = self._z_weight()
-        return jnp.maximum(
-            super().size(delta[0]), jnp.max(jnp.abs(jnp.concatenate([delta[1] * w, delta[2] * w])))
-        )
+        # nm per unit of z: ξ h, and what the internal node moves, u x̄² and (turn v x̄) × h, at the
+        # step's start (a constant of the iteration)
+        h = self.step.system.beam.mesh.element_length
+        z = self.phase0.z
+        bar = z[0] * (1 - z[0]) * h
+        weight = jnp.array([h, bar**2, bar**2, bar * h])
+        return jnp.maximum(super().size(delta[0]), jnp.max(jnp.abs(delta[1] * weight)))
 
     def scale(self, x):
         return super().scale(x[0])
 
     def evaluate(self, x1) -> _SharpResidual:
-        q1, z_mid, z1 = x1
+        q1, z_mid, stuck = x1
         system, layout, mass = self.step.system, self.step.layout, self.step.mass
         q0, p0, h, c, row_weight = self.q0, self.p0, self.h, self.c, self.step.weight
         on = self.phase0.on
 
-        def gonzalez(q1):
-            # g on the condensed energy: U(q1, z1) − U(q0, z0) + F_int(x_mid)·Δq, z at their minima
+        def gonzalez(q1, z_mid):
+            # g = (U(q1, z1) − U(q0, z0) + F_int(x_mid)·Δq)/(ΔqᵀMΔq), z1 = 2 z_mid − z0
             q_mid, dq = 0.5 * (q0 + q1), q1 - q0
             grad_q, grad_z = jax.grad(self._energy, argnums=(0, 1))(q_mid, z_mid)
             m_dq = layout.free(mass.matvec(layout.nodal(dq)))
             norm2 = m_dq @ dq
-            e = self._energy(q1, z1) - self.u0 - grad_q @ dq
+            e = self._energy(q1, self._end(z_mid)) - self.u0 - grad_q @ dq
             g = jnp.where(norm2 > 0, e / jnp.where(norm2 > 0, norm2, 1.0), 0.0)
             return g, (-grad_q, m_dq, grad_z)
 
-        (g, (internal, m_dq, rm)), dg = jax.value_and_grad(gonzalez, has_aux=True)(q1)
-        r1 = jax.grad(self._energy, argnums=1)(q1, z1)
-        free_m, free_1 = _held(z_mid, rm), _held(z1, r1)
-        rm, r1 = jnp.where(on, rm * free_m, 0.0), jnp.where(on, r1 * free_1, 0.0)
+        (g, (internal, m_dq, rm)), (dg, dg_m) = jax.value_and_grad(gonzalez, (0, 1), has_aux=True)(q1, z_mid)
+        free_m = _held(z_mid, rm, self.phase0.z, stuck)
+        rm = jnp.where(on, rm * free_m, 0.0)
         external = system.external_force(self.t_mid, 0.5 * (q0 + q1))
         forces = 2.0 * p0 + h * (internal - g * m_dq + external)
         r = layout.nodal(c * m_dq - forces) * layout.mask
@@ -121,41 +149,34 @@ class _SharpAttempt(_Attempt):
             g=g,
             u=layout.nodal(h * m_dq) * layout.mask,
             v=layout.nodal(dg) * layout.mask,
-            merit=0.5 * jnp.sum((r / row_weight) ** 2)
-            + 0.5 * jnp.sum((rm / length) ** 2 + (r1 / length) ** 2),
-            floor=(r.size + 8) * floor**2,
+            merit=0.5 * jnp.sum((r / row_weight) ** 2) + 0.5 * jnp.sum((rm / length) ** 2),
+            floor=(r.size + 4) * floor**2,
             rm=rm,
-            r1=r1,
             free_m=free_m,
-            free_1=free_1,
+            w_m=jnp.where(on, dg_m * free_m, 0.0),
         )
-
-    def _local(self, q, z, free):
-        """(K_qq, K_qz, K_zz⁻¹) of the split element at (q, z), the held rows and columns of z
-        replaced by the identity."""
-        beam, b = self.step.system.beam, self.phase0
-        dofs = element_dofs(beam, q, b.index)
-        local = jax.hessian(lambda y: split_energy(beam, y[:8].reshape(2, 4), y[8:]))(
-            jnp.concatenate([dofs.reshape(-1), z])
-        )
-        mask = free[:, None] * free[None, :]
-        k_zz = jnp.where(b.on, local[8:, 8:] * mask + jnp.diag(1.0 - free), jnp.eye(4))
-        k_qz = jnp.where(b.on, local[:8, 8:] * free[None, :], 0.0)
-        return local[:8, :8], k_qz, jnp.linalg.inv(k_zz)
 
     def factorise(self, x1, res: _SharpResidual):
-        q1, z_mid, z1 = x1
+        q1, z_mid, _ = x1
         system, layout, h, b = self.step.system, self.step.layout, self.h, self.phase0
+        beam = system.beam
         q_mid = 0.5 * (self.q0 + q1)
-        k_qq, k_qz, inverse = self._local(q_mid, z_mid, res.free_m)
-        _, k_qz1, inverse1 = self._local(q1, z1, res.free_1)
-        ke = system.beam.element_stiffness(q_mid)
-        ke = ke.at[b.index].set(jnp.where(b.on, k_qq - k_qz @ inverse @ k_qz.T, ke[b.index]))
+        dofs = element_dofs(beam, q_mid, b.index)
+        local = jax.hessian(lambda y: split_energy(beam, y[:8].reshape(2, 4), y[8:]))(
+            jnp.concatenate([dofs.reshape(-1), z_mid])
+        )
+        free = res.free_m
+        k_zz = local[8:, 8:] * (free[:, None] * free[None, :])
+        k_zz = k_zz + jnp.diag((1.0 - free) * jnp.maximum(jnp.abs(jnp.diag(local[8:, 8:])), 1.0))
+        inverse = _scaled_inverse(jnp.where(b.on, k_zz, jnp.eye(4)))
+        k_qz = jnp.where(b.on, local[:8, 8:] * free[None, :], 0.0)
+        ke = branch_element_stiffness(beam, q_mid, b)
+        ke = ke.at[b.index].set(jnp.where(b.on, local[:8, :8] - k_qz @ inverse @ k_qz.T, ke[b.index]))
         jacobian = layout.tangent_of(ke, self.c + h * res.g, h)
         if system.loads:
             jacobian = jacobian + (-0.5 * h) * layout.load_jacobian(system, self.t_mid, q_mid, res.external)
         factors = FACTORISATIONS[self.step.solver.linear_solver](layout.constrain(jacobian))
-        return _SharpFactors(factors, k_qz, inverse, k_qz1, inverse1)
+        return _SharpFactors(factors, k_qz, inverse)
 
     def _element_rows(self, vector8):
         """An element's (8,) vector placed at its two nodes, nodal (nodes, 4)."""
@@ -166,13 +187,16 @@ class _SharpAttempt(_Attempt):
         return placed * self.step.layout.mask
 
     def direction(self, factors: _SharpFactors, res: _SharpResidual):
-        # rows: J δq + h K_qz δz_m = −R_q, K_zz δz_m + ½ K_zq δq = −R_m, K_zz¹ δz_1 + K_zq¹ δq = −R_1
-        # ⇒ (J − (h/2) K_qz K_zz⁻¹ K_zq) δq = −(R_q − h K_qz K_zz⁻¹ R_m)
+        # rows, with u = h MΔq and v, w_m the derivatives of g:
+        #   J δq + h K_qz δz + u (vᵀδq + w_mᵀδz) = −R_q,   K_zz δz + ½ K_zq δq = −R_z;
+        # eliminating δz: (J − (h/2) K_qz K_zz⁻¹ K_zq + u v'ᵀ) δq = −R_q', with
+        #   v' = v − ½ K_qz K_zz⁻¹ w_m,   R_q' = R_q − h K_qz K_zz⁻¹ R_z − u w_mᵀ K_zz⁻¹ R_z
+        # (the rank-one part by Sherman–Morrison, as without the boundary).
         k_qz, inverse = factors.coupling, factors.inverse
-        shifted = res.r - self._element_rows(self.h * (k_qz @ (inverse @ res.rm)))
-        dq = super().direction(factors.factors, eqx.tree_at(lambda r: r.r, res, shifted))
+        solved = inverse @ res.rm
+        shifted = res.r - self._element_rows(self.h * (k_qz @ solved)) - res.u * (res.w_m @ solved)
+        v = res.v - self._element_rows(0.5 * (k_qz @ (inverse @ res.w_m)))
+        dq = super().direction(factors.factors, eqx.tree_at(lambda r: (r.r, r.v), res, (shifted, v)))
         dq_e = jax.lax.dynamic_slice_in_dim(dq, self.phase0.index, 2, 0).reshape(-1)
-        dz_m = -(inverse @ (res.rm + 0.5 * (k_qz.T @ dq_e)))
-        dz_1 = -(factors.inverse1 @ (res.r1 + factors.coupling1.T @ dq_e))
-        on = self.phase0.on
-        return dq, jnp.where(on, dz_m, 0.0), jnp.where(on, dz_1, 0.0)
+        dz = -(inverse @ (res.rm + 0.5 * (k_qz.T @ dq_e)))
+        return dq, jnp.where(self.phase0.on, dz, 0.0), None
