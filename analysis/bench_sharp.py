@@ -32,8 +32,7 @@ from bench_implicit import _timed
 
 import dynelastica as d
 import dynelastica.resonance as dr
-from dynelastica._dynamics.implicit import ImplicitMidpoint
-from dynelastica._dynamics.initial import mode_state, transverse_modes
+from dynelastica import ImplicitMidpoint, mode_state, transverse_modes
 
 TUBE = d.Tube.from_preset("20-walled")
 

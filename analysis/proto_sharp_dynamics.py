@@ -73,6 +73,10 @@ from proto_enriched_boundary import G_W, G_XI, _hermite_derivatives
 import dynelastica as d
 import dynelastica.resonance as dr
 
+# this prototype's saddle-free Newton step, since moved into the library with the split element
+# (a private name: the prototypes are records of the measurements that led to it)
+from dynelastica._beam.sharp import saddle_free_step  # noqa: F401  (proto_sharp_fused.py imports it from here)
+
 SMOOTH, RIPPLED, BOUNDARY = 0, 1, 2
 #: the boundary is sought in [X_MIN, 1 − X_MIN] h of its element; nearer a node the element is single-phase
 X_MIN = 1e-3
@@ -94,18 +98,10 @@ def _node_curvatures(beam, dofs):
 
 
 def _rippled_energy(bending, kappa):
-    """C|κ|^a, continued below κ_s = κ_d/4 by A + ½ B' κ² matched to first order there (B' = a C
-    κ_s^(a−2), 1.6 B for a = 1.42): |κ|^a has an infinite second derivative at 0, and the boundary's
-    Newton iteration needs finite Hessians in straight elements too. The continuation is stiffer than
-    the smooth phase, so that a short rippled segment at low curvature is never a cheap hinge; the
-    rippled phase does not exist there (|M| < M_m), so no equilibrium uses it."""
-    a, c = bending.exponent, bending.rippling_prefactor
-    ks = 0.25 * bending.transition_curvature
-    stiffness = a * c * ks ** (a - 2)
-    offset = c * ks**a - 0.5 * stiffness * ks**2
-    k = jnp.abs(kappa)
-    far = k > ks
-    return jnp.where(far, c * jnp.where(far, k, ks) ** a, offset + 0.5 * stiffness * kappa**2)
+    """C|κ|^a continued below κ_d/4 (now the library's ``continued_rippled_energy``: |κ|^a has an
+    infinite second derivative at 0, and the boundary's Newton iteration needs finite Hessians in
+    straight elements too; the continuation is stiffer than the smooth phase)."""
+    return bending.continued_rippled_energy(kappa)
 
 
 def _sub_element(beam, node_a, node_b, length, rippled: bool):
@@ -146,18 +142,6 @@ def _boundary_energy(beam, dofs, z):
     cos, sin = jnp.cos(z[3]), jnp.sin(z[3])
     node = jnp.concatenate([n @ coef + z[1:3], jnp.stack([cos * t[0] - sin * t[1], sin * t[0] + cos * t[1]])])
     return _sub_element(beam, dofs[0], node, xb, True) + _sub_element(beam, node, dofs[1], h - xb, False)
-
-
-def saddle_free_step(g, hess, free):
-    """Saddle-free Newton step in Jacobi-scaled variables, the DOFs where ``free`` is 0 held: the
-    scaled Hessian's eigenvalues replaced by their moduli (floored), so that every step descends,
-    also where (x_b, c) is not convex. Returns (step, g with the held DOFs zeroed)."""
-    g = g * free
-    hess = hess * free[:, None] * free[None, :] + jnp.diag(1.0 - free) * jnp.max(jnp.abs(jnp.diag(hess)))
-    scale = 1.0 / jnp.sqrt(jnp.maximum(jnp.abs(jnp.diag(hess)), 1e-300))
-    lam, vec = jnp.linalg.eigh(scale[:, None] * hess * scale[None, :])
-    lam = jnp.maximum(jnp.abs(lam), 1e-12 * jnp.max(jnp.abs(lam)))
-    return -scale * (vec @ ((vec.T @ (scale * g)) / lam)), g
 
 
 def _solve_boundary(beam, dofs, z0, active):

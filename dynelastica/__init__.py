@@ -44,6 +44,7 @@ _EXPORTS: dict[str, str] = {
     "SymmetryPlane": "_beam.supports",
     "Free": "_beam.supports",
     "PhaseKinetics": "_beam.phase",
+    "SharpBoundary": "_beam.sharp",
     "phase_boundaries": "_beam.phase",
     "Modes": "_beam.modal",
     "modal_analysis": "_beam.modal",

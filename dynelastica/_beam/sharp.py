@@ -84,17 +84,9 @@ class SharpBoundary(eqx.Module):
 
 
 def rippled_branch(bending: PhaseTransformingBending, kappa):
-    """C|κ|^a, continued below κ_s = κ_d/4 by A + ½ B' κ² matched to first order there (B' = a C
-    κ_s^(a−2), 1.6 B for a = 1.42): |κ|^a has an infinite second derivative at 0, and the Newton
-    iterations need finite Hessians. Stiffer than the smooth phase there, so that a short rippled
-    segment is never a cheap hinge; no equilibrium uses it (the rippled phase needs |M| ≥ M_m)."""
-    a, c = bending.exponent, bending.rippling_prefactor
-    ks = 0.25 * bending.transition_curvature
-    stiffness = a * c * ks ** (a - 2)
-    offset = c * ks**a - 0.5 * stiffness * ks**2
-    k = jnp.abs(kappa)
-    far = k > ks
-    return jnp.where(far, c * jnp.where(far, k, ks) ** a, offset + 0.5 * stiffness * kappa**2)
+    """The rippled branch of the split element and of the elements before it: C|κ|^a continued
+    below κ_d/4 (:meth:`PhaseTransformingBending.continued_rippled_energy`)."""
+    return bending.continued_rippled_energy(kappa)
 
 
 def _shape(xi, length):

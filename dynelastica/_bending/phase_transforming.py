@@ -89,6 +89,20 @@ class PhaseTransformingBending(AbstractBendingLaw):
         safe = jnp.where(k > 0, k, 1.0)  # finite gradient at κ = 0
         return jnp.where(k > 0, self.rippling_prefactor * safe**self.exponent, 0.0)
 
+    def continued_rippled_energy(self, curvature):
+        """C|κ|^a, continued below κ_s = κ_d/4 by A + ½ B' κ² matched to first order there (B' = a C
+        κ_s^(a−2), 1.6 B for a = 1.42), aJ/nm. |κ|^a has an infinite second derivative at 0, and a
+        sharp boundary's Newton iteration needs finite Hessians on the rippled branch everywhere
+        (dynelastica/_beam/sharp.py). Stiffer than the smooth phase there, so that a short rippled
+        segment is never a cheap hinge; no equilibrium uses it (the rippled phase needs |M| ≥ M_m)."""
+        a, c = self.exponent, self.rippling_prefactor
+        ks = 0.25 * self.transition_curvature
+        stiffness = a * c * ks ** (a - 2)
+        offset = c * ks**a - 0.5 * stiffness * ks**2
+        k = jnp.abs(curvature)
+        far = k > ks
+        return jnp.where(far, c * jnp.where(far, k, ks) ** a, offset + 0.5 * stiffness * curvature**2)
+
     def _rippled_energy_away_from_zero(self, curvature):
         # |κ|^a has an infinite second derivative at 0; where the rippled branch cannot be the
         # minimum (|κ| < κ_d) evaluate it at a safe point so that Hessians stay finite.

@@ -122,7 +122,7 @@ class _SharpAttempt(_Attempt):
     def evaluate(self, x1) -> _SharpResidual:
         q1, z_mid, stuck = x1
         system, layout, mass = self.step.system, self.step.layout, self.step.mass
-        q0, p0, h, c, row_weight = self.q0, self.p0, self.h, self.c, self.step.weight
+        q0 = self.q0
         on = self.phase0.on
 
         def gonzalez(q1, z_mid):
@@ -138,23 +138,11 @@ class _SharpAttempt(_Attempt):
         (g, (internal, m_dq, rm)), (dg, dg_m) = jax.value_and_grad(gonzalez, (0, 1), has_aux=True)(q1, z_mid)
         free_m = _held(z_mid, rm, self.phase0.z, stuck)
         rm = jnp.where(on, rm * free_m, 0.0)
-        external = system.external_force(self.t_mid, 0.5 * (q0 + q1))
-        forces = 2.0 * p0 + h * (internal - g * m_dq + external)
-        r = layout.nodal(c * m_dq - forces) * layout.mask
-        floor = 64.0 * jnp.finfo(float).eps * jnp.max(jnp.abs(layout.nodal(forces) / row_weight))
+        fields = self._momentum_residual(q1, internal, g, m_dq, dg)
         length = system.beam.mesh.element_length
-        return _SharpResidual(
-            r=r,
-            external=external,
-            g=g,
-            u=layout.nodal(h * m_dq) * layout.mask,
-            v=layout.nodal(dg) * layout.mask,
-            merit=0.5 * jnp.sum((r / row_weight) ** 2) + 0.5 * jnp.sum((rm / length) ** 2),
-            floor=(r.size + 4) * floor**2,
-            rm=rm,
-            free_m=free_m,
-            w_m=jnp.where(on, dg_m * free_m, 0.0),
-        )
+        fields["merit"] = fields["merit"] + 0.5 * jnp.sum((rm / length) ** 2)
+        fields["floor"] = fields["floor"] * (fields["r"].size + 4) / fields["r"].size
+        return _SharpResidual(**fields, rm=rm, free_m=free_m, w_m=jnp.where(on, dg_m * free_m, 0.0))
 
     def factorise(self, x1, res: _SharpResidual):
         q1, z_mid, _ = x1

@@ -37,7 +37,7 @@ class _Attempt(eqx.Module):
     def evaluate(self, q1) -> _Residual:
         """R(q1) and the pieces of its Jacobian beyond J_mid (fixed DOFs: rows 0)."""
         system, layout, mass, phase0 = self.step.system, self.step.layout, self.step.mass, self.phase0
-        q0, p0, h, c, u0, row_weight = self.q0, self.p0, self.h, self.c, self.u0, self.step.weight
+        q0, u0 = self.q0, self.u0
         energy_conserving = self.step.solver.energy_conserving
 
         def gonzalez(q1):
@@ -53,12 +53,17 @@ class _Attempt(eqx.Module):
             (g, (internal, m_dq)), dg = jax.value_and_grad(gonzalez, has_aux=True)(q1)
         else:
             (g, (internal, m_dq)), dg = gonzalez(q1), jnp.zeros_like(q1)
-        external = system.external_force(self.t_mid, 0.5 * (q0 + q1))
+        return _Residual(**self._momentum_residual(q1, internal, g, m_dq, dg))
+
+    def _momentum_residual(self, q1, internal, g, m_dq, dg) -> dict:
+        """The fields of :class:`_Residual` from the midpoint force, g, MΔ and ∂g/∂q1."""
+        layout, h, c, row_weight = self.step.layout, self.h, self.c, self.step.weight
+        external = self.step.system.external_force(self.t_mid, 0.5 * (self.q0 + q1))
         # F̄_int = F_int(q_mid) − g MΔ: Gonzalez's discrete gradient in the mass metric (F̄·Δ = U0 − U1)
-        forces = 2.0 * p0 + h * (internal - g * m_dq + external)
+        forces = 2.0 * self.p0 + h * (internal - g * m_dq + external)
         r = layout.nodal(c * m_dq - forces) * layout.mask
         floor = 64.0 * jnp.finfo(float).eps * jnp.max(jnp.abs(layout.nodal(forces) / row_weight))
-        return _Residual(
+        return dict(
             r=r,
             external=external,
             g=g,
