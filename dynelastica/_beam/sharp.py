@@ -1,4 +1,4 @@
-"""A sharp phase boundary for the energetic law: one element split at the boundary (docs/dynamics.md §1.3).
+"""A sharp phase boundary for the energetic law: one element split at the boundary (docs/dynamics.md §1.1).
 
 The relaxed energy w** sampled at Gauss points (the cell representation) knows a boundary only to
 a Gauss cell. Across a boundary the moment is continuous and the curvature jumps (κ₁ → κ₂) and so
@@ -7,8 +7,8 @@ boundaries: a design study": the relaxed energy integrated exactly stalls at ~1e
 Hermite node can: the two cubics that meet at a node are joined C¹ only. So the element that holds
 the boundary is split at x_b = ξ h into two Hermite sub-elements, rippled (the rippled branch
 C|κ|^a) on [0, x_b] and smooth (½Bκ²) on [x_b, h], joined C¹ at an internal node (the static
-study's two-jump enrichment: tip order 5, s_b order 6). Every other element keeps the relaxed
-energy at its Gauss points, which on one side of a boundary is the branch energy itself.
+study's two-jump enrichment: tip order 5, s_b order 6). Every other element has its branch's energy
+at its Gauss points: rippled before the boundary, smooth after it.
 
 The internal variables z = (ξ, u_x, u_y, v) of the split element: the internal node is the
 element's cubic at x_b displaced by u x̄² (nm) with its tangent turned by v x̄ (rad), x̄ =
@@ -21,11 +21,10 @@ analysis/proto_sharp_dynamics.py). The internal node is massless: z is fixed by 
 the Newton iteration next to q (dynelastica/_dynamics/implicit_sharp.py).
 
 Scope of this first version (issue 13): one boundary, its rippled side towards s = 0 (a cantilever
-rippling from its clamp, the mode-1 ring-down and the tip and side loads of the default scenes);
-where the relaxed energy has more mixture (the Maxwell plateau of a large amplitude) the Gauss
-cells keep it. A boundary within ``NEAR`` h of a node is put on the node, where the mesh holds the
-curvature jump as it is (the cell energy); :func:`boundary_events` moves it on and off the nodes
-and books the energy of each such remap.
+rippling from its clamp: the mode-1 ring-down, the tip and side loads of the default scenes); no
+Maxwell-plateau mixtures. The boundary always exists: at s = 0 it waits at ξ = X_MIN.
+:func:`boundary_events` moves z to its least energy after each step and the boundary across
+nodes, and books the energy of each such move.
 """
 
 from __future__ import annotations
@@ -50,8 +49,8 @@ class SharpBoundary(eqx.Module):
     """The sharp-boundary state of an energetic beam (the ``phase`` of its :class:`State`).
 
     Attributes:
-        active: whether the boundary sits inside an element (else on the first node of
-            ``element``: the mesh holds it there; on node 0 there is none).
+        active: 1 where the element is split (always, as built by the library; 0 would leave the
+            boundary on the element's first node, where the mesh holds the curvature jump as it is).
         element: the element that holds it; the elements before it are rippled, those after smooth.
         z: (ξ, u_x, u_y, v) of its internal node (module docstring); the boundary is at
             s_b = (element + ξ) h.
@@ -77,10 +76,6 @@ class SharpBoundary(eqx.Module):
     def index(self):
         """The element that holds it (int)."""
         return jnp.round(self.element).astype(int)
-
-    @classmethod
-    def none(cls) -> SharpBoundary:
-        return cls(0.0, 0, jnp.array([0.5, 0.0, 0.0, 0.0]))
 
 
 def rippled_branch(bending: PhaseTransformingBending, kappa):
@@ -264,12 +259,12 @@ def boundary_events(beam, q, boundary: SharpBoundary):
     """The boundary after a step ends at ``q``: (new boundary, energy released U(q, old) − U(q, new)).
 
     First z is moved to the least energy of the split element at ``q`` (the step's z1 = 2 z_mid − z0
-    is within O(Δt²) of it). The step's Newton iteration keeps ξ inside [X_MIN, 1 − X_MIN], held at a
-    bound that the energy pushes it against. A boundary held at its element's far end passes into the next element
-    (at ξ = X_MIN), one held at its near end into the previous one (at 1 − X_MIN); at s = 0 it waits
-    at X_MIN: it nucleates there, continuously, once the clamp's driving force is positive, and
-    annihilates there. Either side of a node the two states differ by sub-elements of X_MIN h; the
-    energy a move releases is booked (``phase_dissipated``).
+    is within O(Δt²) of it; near a node, where the step held it, this is how it moves). ξ stays in
+    [X_MIN, 1 − X_MIN]. A boundary at its element's far end passes into the next element (at
+    ξ = X_MIN), one at its near end into the previous one (at 1 − X_MIN). At s = 0 it waits at X_MIN;
+    it nucleates from there once the clamp's driving force is positive, and annihilates there.
+    Either side of a node the two states differ by sub-elements of X_MIN h. The energy these moves
+    release is booked (``phase_dissipated``).
     """
     n = beam.mesh.elements
     k = boundary.index

@@ -1,14 +1,14 @@
 """The implicit midpoint step with a sharp boundary's internal variables as unknowns (implicit.py, issue 13).
 
-The split element's z (dynelastica/_beam/sharp.py) is a massless coordinate. With x = (q, z) and the
-mass metric diag(M, 0), Gonzalez's discrete gradient of U(q, z) is ∇U(x_mid) + g (MΔq, 0) with
-g = (U(x1) − U(x0) − ∇U(x_mid)·Δx)/(ΔqᵀMΔq). The unknowns are q1 and z_mid, and the equations are
+The split element's z (dynelastica/_beam/sharp.py) is a massless coordinate. The unknowns are q1 and
+z_mid, with z1 = 2 z_mid − z0 (ξ kept in its element), and the equations are
 
     R_q = (2/h + γ) M Δq − 2 p0 + h (∇_q U(x_mid) + g MΔq − F_ext) = 0,    R_z = ∇_z U(q_mid, z_mid) = 0,
 
-with z1 = 2 z_mid − z0 (ξ kept in its element). Then Δq·(∇_q U + g MΔq) = U(x1) − U(x0) − Δz·R_z =
-U(x1) − U(x0): the energy audit closes exactly as without the boundary, whatever z1 is, and R_z = 0 is
-the energetic law's f = 0 at the boundary (and the internal node's equilibrium) at mid-step.
+with g = (U(q1, z1) − U(q0, z0) − ∇_q U(x_mid)·Δq)/(ΔqᵀMΔq): Gonzalez's discrete gradient in the
+mass metric. By the definition of g, Δq·(∇_q U + g MΔq) = U(q1, z1) − U(q0, z0) whatever z is, so the
+energy audit closes exactly as without the boundary. R_z = 0 is the energetic law's f = 0 at the
+boundary (and the internal node's equilibrium) at mid-step.
 After the step z1 is moved to the least energy at q1 (dynelastica/_beam/sharp.py,
 :func:`boundary_events`), so the midpoint rule's alternating error in an algebraic variable
 does not build up. That move releases U(q1, 2 z_mid − z0) − U(q1, z1*) ≥ 0, which is booked.
