@@ -102,8 +102,8 @@ class ImplicitMidpoint(AbstractMechanicalSolver):
             step, y0.q, y0.p, y0.phase, v_before, t0, h_full
         )
         dq = q1 - y0.q
-        # exact: U(q1, λ0) − U(q1, λ1); a sharp boundary's z1 came from the Newton iteration, its
-        # moves on and off the nodes come here
+        # exact: U(q1, λ0) − U(q1, λ1); a sharp boundary's z1 = 2 z_mid − z0 came from the Newton
+        # iteration, its least energy at q1 and its moves across nodes come here
         phase1, released = system.update_phase(q1, phase, h_full)
         y1 = State(
             q=q1,
