@@ -142,9 +142,10 @@ class Beam(eqx.Module):
         return self.coordinates(self.reference())
 
     # --- energy --------------------------------------------------------------------------------
-    def strains(self, q: Float[Array, " dofs"]) -> tuple[Array, Array]:
-        """(ε, κ) at the Gauss points, each (elements, gauss points)."""
-        _, d1, d2 = self.mesh.interpolate(self.assemble(q), GAUSS_XI)
+    def strains(self, q: Float[Array, " dofs"], xi=GAUSS_XI) -> tuple[Array, Array]:
+        """(ε, κ) at the local coordinates ``xi`` of every element (default: the Gauss points), each
+        (elements, len(xi))."""
+        _, d1, d2 = self.mesh.interpolate(self.assemble(q), xi)
         stretch = jnp.sqrt(jnp.sum(d1**2, axis=-1))
         curvature = (d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]) / stretch**3
         return stretch - 1.0, curvature

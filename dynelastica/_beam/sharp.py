@@ -35,7 +35,6 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array
 
-from .._bending.phase_transforming import PhaseTransformingBending
 from .mesh import GAUSS_WEIGHTS, GAUSS_XI
 
 #: ξ is kept in [X_MIN, 1 − X_MIN] (a sub-element of zero length has no energy); at s = 0 a
@@ -76,12 +75,6 @@ class SharpBoundary(eqx.Module):
     def index(self):
         """The element that holds it (int)."""
         return jnp.round(self.element).astype(int)
-
-
-def rippled_branch(bending: PhaseTransformingBending, kappa):
-    """The rippled branch of the split element and of the elements before it: C|κ|^a continued
-    below κ_d/4 (:meth:`PhaseTransformingBending.continued_rippled_energy`)."""
-    return bending.continued_rippled_energy(kappa)
 
 
 def _shape(xi, length):
@@ -141,7 +134,7 @@ def _sub_element(beam, node_a, node_b, length, rippled: bool):
     stretch = jnp.sqrt(jnp.sum(d1**2, -1))
     kappa = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / stretch**3
     bending = beam.bending
-    w = rippled_branch(bending, kappa) if rippled else bending.smooth_energy(kappa)
+    w = bending.continued_rippled_energy(kappa) if rippled else bending.smooth_energy(kappa)
     return length * jnp.sum(GAUSS_WEIGHTS * (0.5 * beam.axial_stiffness * (stretch - 1.0) ** 2 + w))
 
 
@@ -161,13 +154,11 @@ def element_dofs(beam, q, element):
 
 def branch_element_energies(beam, q):
     """Energy (aJ) of every element on the smooth and on the rippled branch, each (elements,)."""
-    _, d1, d2 = beam.mesh.interpolate(beam.assemble(q), GAUSS_XI)
-    stretch = jnp.sqrt(jnp.sum(d1**2, -1))
-    kappa = (d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]) / stretch**3
-    axial = 0.5 * beam.axial_stiffness * (stretch - 1.0) ** 2
+    strain, kappa = beam.strains(q)
+    axial = 0.5 * beam.axial_stiffness * strain**2
     weights = beam.mesh.element_length * GAUSS_WEIGHTS[None, :]
     smooth = jnp.sum(weights * (axial + beam.bending.smooth_energy(kappa)), axis=1)
-    rippled = jnp.sum(weights * (axial + rippled_branch(beam.bending, kappa)), axis=1)
+    rippled = jnp.sum(weights * (axial + beam.bending.continued_rippled_energy(kappa)), axis=1)
     return smooth, rippled
 
 
@@ -179,7 +170,9 @@ def branch_element_stiffness(beam, q, boundary: SharpBoundary):
     rippled = (jnp.arange(beam.mesh.elements) < boundary.index)[:, None]
 
     def density(kappa):
-        return jnp.where(rippled, rippled_branch(beam.bending, kappa), beam.bending.smooth_energy(kappa))
+        return jnp.where(
+            rippled, beam.bending.continued_rippled_energy(kappa), beam.bending.smooth_energy(kappa)
+        )
 
     return beam.element_stiffness(q, bending_density=density)
 
@@ -204,12 +197,6 @@ def position(beam, q, boundary: SharpBoundary):
 def rippled_length(beam, q, boundary: SharpBoundary):
     """Reference length of rippled tube, nm: the rippled run [0, s_b]."""
     return position(beam, q, boundary)
-
-
-def _end_curvatures(beam, q):
-    """|κ| at both ends of every element's cubic, (elements, 2)."""
-    _, d1, d2 = beam.mesh.interpolate(beam.assemble(q), np.array([0.0, 1.0]))
-    return jnp.abs(d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]) / jnp.sum(d1**2, -1) ** 1.5
 
 
 def saddle_free_step(g, hess, free):
@@ -290,7 +277,7 @@ def initial_boundary(beam, q):
     Measured: the first element not rippled at both ends instead put the 8-element 25 nm start's
     boundary at 13.7 nm, with the smooth element after it past M₀, and the first step failed."""
     k1 = beam.bending.maxwell_curvatures[0]
-    below = _end_curvatures(beam, q)[:, 1] < k1
+    below = jnp.abs(beam.strains(q, np.array([0.0, 1.0]))[1][:, 1]) < k1
     element = jnp.where(jnp.any(below), jnp.argmax(below), beam.mesh.elements - 1)
     z, _ = place(beam, element_dofs(beam, q, element), jnp.array([0.5, 0.0, 0.0, 0.0]))
     return SharpBoundary(1.0, element, z)

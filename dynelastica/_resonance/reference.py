@@ -6,6 +6,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
+from .._beam.mesh import GAUSS_XI
 from .._bending.phase_transforming import PhaseTransformingBending
 from .._dynamics.initial import transverse_modes
 from .._dynamics.system import MechanicalSystem
@@ -54,11 +55,6 @@ def rippling_amplitude(system: MechanicalSystem, at: str = "gauss") -> float:
     # curvature per unit tip amplitude, by a small linear perturbation
     eps = 1e-6
     q = beam.rest() + eps * jnp.asarray(phi)
-    if at == "gauss":
-        curvature = np.asarray(beam.strains(q)[1])
-    else:
-        _, d1, d2 = beam.mesh.interpolate(beam.assemble(q), np.array([0.0, 1.0]))
-        curvature = np.asarray(
-            (d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]) / jnp.sum(d1**2, axis=-1) ** 1.5
-        )
+    # y'' is linear inside a Hermite element: the element's ends hold its largest curvature
+    curvature = np.asarray(beam.strains(q, GAUSS_XI if at == "gauss" else np.array([0.0, 1.0]))[1])
     return kappa / float(np.max(np.abs(curvature / eps)))
