@@ -63,7 +63,7 @@ def test_sharp_ring_down_closes_its_energy_audit_and_annihilates_at_the_clamp():
         system, y0, 0.4 * period, saves=41, solver=ImplicitMidpoint(), dt=period / 100, progress=False
     )
     assert run.status == d.Status.COMPLETE
-    assert run.relative_imbalance < 1e-9  # measured 1.3e-12, the booked energy included
+    assert run.relative_imbalance < 1e-9  # measured 1.3e-12 (first version), the booked energy included
     out = {k: np.asarray(v) for k, v in run.outputs.items()}
     # the rippled length is the boundary's position itself, inside element 0 while it exists
     np.testing.assert_array_equal(out["rippled_length"], out["boundary"])
@@ -73,11 +73,10 @@ def test_sharp_ring_down_closes_its_energy_audit_and_annihilates_at_the_clamp():
     # boundary may come back later in the run)
     h = beam.mesh.element_length
     assert np.all(out["boundary"][14:20] <= 1.0001 * sharp.X_MIN * h)
-    # the energy booked by moving z1 to its least energy after each step, by the steps held within
-    # 0.02 h of the clamp node and by the moves there: measured 0.177 aJ in all, 1.06e-3 of U₀, most
-    # of it as the boundary ran into the clamp (the event-based entry of the first version booked
-    # 3.5 % of U₀ in two periods, docs/benchmarks.md)
-    assert 0 < out["phase_dissipated"][-1] < 2e-3 * out["elastic"][0]
+    # z1 is the least energy at q1 at the end of every step, and this boundary never leaves element
+    # 0, so nothing is booked: measured −1.2e-14 aJ (the first version, which solved for z at
+    # mid-step and moved it after each step, booked 0.177 aJ here, 1.06e-3 of U₀)
+    assert abs(out["phase_dissipated"][-1]) < 1e-12 * out["elastic"][0]
 
 
 def test_sharp_boundaries_are_refused_where_they_are_not_implemented():

@@ -10,21 +10,24 @@ C|κ|^a) on [0, x_b] and smooth (½Bκ²) on [x_b, h], joined C¹ at an internal
 study's two-jump enrichment: tip order 5, s_b order 6). Every other element has its branch's energy
 at its Gauss points: rippled before the boundary, smooth after it.
 
-The internal variables z = (ξ, u_x, u_y, v) of the split element: the internal node is the
-element's cubic at x_b displaced by u x̄² (nm) with its tangent turned by v x̄ (rad), x̄ =
-x_b (h − x_b)/h, so that both vanish at the element's nodes as a curvature jump's would (measured
-in analysis/proto_sharp_fused.py: unscaled, one Newton step near a node left a finite turn on a
-0.05 nm sub-element and the energy ×8); the tangent keeps the cubic's length (a free stretch there
-let a short sub-element absorb a jump of stretch at no cost: 2e-4 of the element's energy,
-analysis/proto_sharp_dynamics.py). The internal node is massless: z is fixed by ∂U/∂z = 0, which for
-ξ is the energetic law's f = 0 at the boundary. In the implicit solver z is a set of unknowns of
-the Newton iteration next to q (dynelastica/_dynamics/implicit_sharp.py).
+The internal variables z = (ξ, u_t, u_n, v) of the split element: the internal node is the
+element's cubic at x_b displaced by u_t x̄ along the cubic's tangent and u_n x̄² across it (nm),
+with its tangent turned by v x̄ (rad), x̄ = x_b (h − x_b)/h, so that all vanish at the element's
+nodes as a curvature jump's would (measured in analysis/proto_sharp_fused.py: unscaled, one Newton
+step near a node left a finite turn on a 0.05 nm sub-element and the energy ×8). Along the
+tangent x̄, not x̄²: the least energy's shift along it falls as x̄ towards a node (measured, 8
+elements at 20 nm: with x̄² its coefficient grew as 1/ξ, 0.09 at ξ = 1e-5, and Newton near the clamp
+wandered; with x̄ it is 2.27e-5 from ξ = 1e-5 to 1e-3). The tangent keeps the cubic's length (a
+free stretch there let a short sub-element absorb a jump of stretch at no cost: 2e-4 of the
+element's energy, analysis/proto_sharp_dynamics.py). The internal node is massless: z is fixed by
+∂U/∂z = 0, which for ξ is the energetic law's f = 0 at the boundary. In the implicit solver z1 is a
+set of unknowns of the Newton iteration next to q1 (dynelastica/_dynamics/implicit_sharp.py).
 
 Scope of this first version (issue 13): one boundary, its rippled side towards s = 0 (a cantilever
 rippling from its clamp: the mode-1 ring-down, the tip and side loads of the default scenes); no
 Maxwell-plateau mixtures. The boundary always exists: at s = 0 it waits at ξ = X_MIN.
-:func:`boundary_events` moves z to its least energy after each step and the boundary across
-nodes, and books the energy of each such move.
+:func:`boundary_events` moves the boundary across nodes after a step, and books the energy of
+each such move.
 """
 
 from __future__ import annotations
@@ -40,6 +43,8 @@ from .mesh import GAUSS_WEIGHTS, GAUSS_XI
 #: ξ is kept in [X_MIN, 1 − X_MIN] (a sub-element of zero length has no energy); at s = 0 a
 #: boundary waits at X_MIN h (5e-4 nm on 50 nm elements) before it nucleates
 X_MIN = 1e-5
+#: the largest shift along the tangent of the internal node, per unit of x̄ (``internal_node``)
+ALONG = 1e-2
 #: iterations of the local solve that places a boundary in an element
 LOCAL_ITERATIONS = 30
 
@@ -51,7 +56,7 @@ class SharpBoundary(eqx.Module):
         active: 1 where the element is split (always, as built by the library; 0 would leave the
             boundary on the element's first node, where the mesh holds the curvature jump as it is).
         element: the element that holds it; the elements before it are rippled, those after smooth.
-        z: (ξ, u_x, u_y, v) of its internal node (module docstring); the boundary is at
+        z: (ξ, u_t, u_n, v) of its internal node (module docstring); the boundary is at
             s_b = (element + ξ) h.
     """
 
@@ -118,11 +123,16 @@ def internal_node(dofs, h, z, origin: int = 0):
     n, dn, _ = _shape(z[0], h)
     t = dn @ coef
     bar = z[0] * (1 - z[0]) * h
+    along = t / jnp.sqrt(jnp.sum(t**2))
+    across = jnp.stack([-along[1], along[0]])
     turn = z[3] * bar
     cos, sin = jnp.cos(turn), jnp.sin(turn)
-    return jnp.concatenate(
-        [n @ coef + z[1:3] * bar**2, jnp.stack([cos * t[0] - sin * t[1], sin * t[0] + cos * t[1]])]
-    )
+    # the shift along, a difference of stretch between the sub-elements, at most ALONG: a free one
+    # let the rippled sub-element fold at a bound (measured, 12-element slow ramp: u_t = −1.44 at
+    # ξ = 1e-5, a stretch of −0.44, a local minimum with ∂U/∂ξ = +1.5e5 aJ that held the boundary
+    # at the clamp to 35 nN; the least energy there is at ξ = 0.85, u_t = 1.8e-5)
+    shift = along * (ALONG * jnp.tanh(z[1] / ALONG) * bar) + across * (z[2] * bar**2)
+    return jnp.concatenate([n @ coef + shift, jnp.stack([cos * t[0] - sin * t[1], sin * t[0] + cos * t[1]])])
 
 
 def _sub_element(beam, node_a, node_b, length, rippled: bool):
@@ -222,6 +232,9 @@ def place(beam, dofs, z0):
         held = ((z[0] <= lo) & (g[0] > 0)) | ((z[0] >= hi) & (g[0] < 0))
         free = jnp.ones(4).at[0].set(jnp.where(held, 0.0, 1.0))
         step, g = saddle_free_step(g, jax.hessian(energy)(z), free)
+        # at most half an element in ξ and 10 ALONG in u_t a step (measured: on a straight beam the
+        # energy is linear in ξ, and the Newton step, 4e24 in ξ, sent u_t to −3e9)
+        step = step * jnp.minimum(1.0, jnp.minimum(0.5 / jnp.abs(step[0]), 10 * ALONG / jnp.abs(step[1])))
         decrement = -(g @ step)
 
         def trial(alpha):
@@ -245,18 +258,19 @@ def place(beam, dofs, z0):
 def boundary_events(beam, q, boundary: SharpBoundary):
     """The boundary after a step ends at ``q``: (new boundary, energy released U(q, old) − U(q, new)).
 
-    First z is moved to the least energy of the split element at ``q`` (the step's z1 = 2 z_mid − z0
-    is within O(Δt²) of it; near a node, where the step held it, this is how it moves). ξ stays in
+    The step leaves z at its least energy at ``q`` (dynelastica/_dynamics/implicit_sharp.py), ξ in
     [X_MIN, 1 − X_MIN]. A boundary at its element's far end passes into the next element (at
-    ξ = X_MIN), one at its near end into the previous one (at 1 − X_MIN). At s = 0 it waits at X_MIN;
-    it nucleates from there once the clamp's driving force is positive, and annihilates there.
-    Either side of a node the two states differ by sub-elements of X_MIN h. The energy these moves
-    release is booked (``phase_dissipated``).
+    ξ = X_MIN), one at its near end into the previous one (at 1 − X_MIN), where z moves to that
+    element's least energy at ``q``, so that the next step starts from it. At s = 0 it waits at
+    X_MIN; it nucleates from there within a step once the clamp's driving force is positive, and
+    annihilates there. The energy a crossing releases is booked (``phase_dissipated``): the
+    boundary waited on the node for the rest of the step and now moves on at fixed q (8 elements,
+    25 nm ring-down: 0.15 aJ, 8.6e-4 of U₀, at the first step, where the mode-shape start's
+    boundary runs from 26 nm to 9 nm; none later).
     """
     n = beam.mesh.elements
     k = boundary.index
-    # z1 = 2 z_mid − z0 of the step, moved to the least energy at q (from there: a few iterations)
-    z1, _ = place(beam, element_dofs(beam, q, k), boundary.z)
+    z1 = boundary.z
     xi = z1[0]
     up = (xi >= 1.0 - X_MIN) & (k < n - 1)
     down = (xi <= X_MIN) & (k > 0)
@@ -265,7 +279,9 @@ def boundary_events(beam, q, boundary: SharpBoundary):
         jnp.array([X_MIN, 0.0, 0.0, 0.0]),
         jnp.where(down, jnp.array([1.0 - X_MIN, 0.0, 0.0, 0.0]), z1),
     )
-    new = SharpBoundary(boundary.active, k + up.astype(int) - down.astype(int), z)
+    k1 = k + up.astype(int) - down.astype(int)
+    z = jnp.where(up | down, place(beam, element_dofs(beam, q, k1), z)[0], z)
+    new = SharpBoundary(boundary.active, k1, z)
     released = sharp_energy(beam, q, boundary) - sharp_energy(beam, q, new)
     return new, released
 

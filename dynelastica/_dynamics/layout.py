@@ -79,13 +79,15 @@ class NodalLayout:
         adding h g M after the modulus left J indefinite and Newton stagnating (same run)."""
         return self.tangent_of(self.beam.element_stiffness(q, phase), c, h)
 
-    def tangent_of(self, ke: Float[Array, "elements 8 8"], c, h) -> BlockTridiagonal:
-        """:meth:`tangent` from given element stiffnesses ``ke`` (a sharp boundary's element condensed)."""
+    def tangent_of(self, ke: Float[Array, "elements 8 8"], c, h, exact=None) -> BlockTridiagonal:
+        """:meth:`tangent` from given element stiffnesses ``ke`` (a sharp boundary's element condensed);
+        the elements where ``exact`` (elements,) is true keep their matrix as it is (not symmetric)."""
         with jax.ensure_compile_time_eval():
             unit = np.asarray(HermiteMesh(self.beam.mesh.element_length, 1).mass_matrix(1.0))
         je = (c * self.beam.mass_per_length) * unit[None] + (0.5 * h) * ke
         w, v = jnp.linalg.eigh(je)
-        return self.assemble(jnp.einsum("eik,ek,ejk->eij", v, jnp.abs(w), v))
+        modulus = jnp.einsum("eik,ek,ejk->eij", v, jnp.abs(w), v)
+        return self.assemble(modulus if exact is None else jnp.where(exact[:, None, None], je, modulus))
 
     def load_jacobian(self, system, t, q: Float[Array, " dofs"], base) -> BlockTridiagonal:
         """∂F_ext/∂q by 12 colored forward differences (3 node colors × 4 DOF components), exact for

@@ -114,19 +114,20 @@ class _Attempt(eqx.Module):
         # Armijo backtracking on ½|R|² (slope rows in nN): stops the overshoot when Gauss points
         # cross a kink of the relaxed law (measured: full Newton steps diverge on the Maxwell
         # plateau, where w'' = 0, in the quasi-static test). The accepted trial's residual is the
-        # next iteration's, so a full step costs one evaluation.
+        # next iteration's, so a full step costs one evaluation: (α, the new unknown, its residual).
         def shrink(state):
             alpha = 0.5 * state[0]
-            return alpha, self.evaluate(self.advance(q1, alpha, delta))
+            x = self.advance(q1, alpha, delta)
+            return alpha, x, self.evaluate(x)
 
         def too_long(state):
-            alpha, trial = state
+            alpha, _, trial = state
             decrease = trial.merit <= (1.0 - 2e-4 * alpha) * res.merit + trial.floor
             return (alpha > 1.0) | ((alpha > 1e-3) & ~decrease)
 
         first = jax.tree_util.tree_map(jnp.zeros_like, res)
         first = eqx.tree_at(lambda x: x.merit, first, jnp.array(jnp.inf))
-        return jax.lax.while_loop(too_long, shrink, (jnp.array(2.0), first))
+        return jax.lax.while_loop(too_long, shrink, (jnp.array(2.0), q1, first))
 
 
 def _newton(attempt: _Attempt, predictor):
@@ -144,8 +145,7 @@ def _newton(attempt: _Attempt, predictor):
         else:  # reuse the step's Jacobian while Newton contracts fast with full steps
             factors = jax.lax.cond(stale, factorise, lambda *_: factors, q1, res)
         delta = attempt.direction(factors, res)
-        alpha, res = attempt.line_search(q1, delta, res)
-        q1 = attempt.advance(q1, alpha, delta)
+        alpha, q1, res = attempt.line_search(q1, delta, res)
         norm = alpha * attempt.size(delta)
         tol = solver.rtol * attempt.scale(q1) + solver.atol
         rate = norm / previous
