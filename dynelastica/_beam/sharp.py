@@ -35,7 +35,6 @@ from __future__ import annotations
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-import numpy as np
 from jaxtyping import Array
 
 from .mesh import GAUSS_WEIGHTS, GAUSS_XI
@@ -287,13 +286,18 @@ def boundary_events(beam, q, boundary: SharpBoundary):
 
 
 def initial_boundary(beam, q):
-    """The boundary of a start at ``q``: in the element where the curvature of the (unsplit) cubic
-    first falls below κ₁ from s = 0 (where M = M₀ on the smooth side), at the least energy of that
-    element at fixed nodes (:func:`place`); at X_MIN of element 0 for a start below rippling.
-    Measured: the first element not rippled at both ends instead put the 8-element 25 nm start's
-    boundary at 13.7 nm, with the smooth element after it past M₀, and the first step failed."""
-    k1 = beam.bending.maxwell_curvatures[0]
-    below = jnp.abs(beam.strains(q, np.array([0.0, 1.0]))[1][:, 1]) < k1
-    element = jnp.where(jnp.any(below), jnp.argmax(below), beam.mesh.elements - 1)
-    z, _ = place(beam, element_dofs(beam, q, element), jnp.array([0.5, 0.0, 0.0, 0.0]))
-    return SharpBoundary(1.0, element, z)
+    """The boundary of a start at ``q``: the least energy U(q, ·) over every element's placement
+    (:func:`place` from mid-element), the energetic law's global minimum at fixed q; at X_MIN of
+    element 0 for a start below rippling. Measured: the first element whose cubic's end curvature
+    falls below κ₁ put the 8-element 25 nm mode-shape start's boundary at 26.1 nm, a local minimum
+    that vanished within the first step, and the boundary ran to 18.8 nm across a node, booking
+    0.84 aJ (5e-3 of U₀) once that crossing was made in substeps."""
+
+    def candidate(element):
+        z, _ = place(beam, element_dofs(beam, q, element), jnp.array([0.5, 0.0, 0.0, 0.0]))
+        return z, sharp_energy(beam, q, SharpBoundary(1.0, element, z))
+
+    elements = jnp.arange(beam.mesh.elements)
+    z, energy = jax.vmap(candidate)(elements)
+    best = jnp.argmin(jnp.where(jnp.isfinite(energy), energy, jnp.inf))
+    return SharpBoundary(1.0, elements[best], z[best])
