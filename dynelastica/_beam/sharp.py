@@ -263,9 +263,8 @@ def boundary_events(beam, q, boundary: SharpBoundary):
     element's least energy at ``q``, so that the next step starts from it. At s = 0 it waits at
     X_MIN; it nucleates from there within a step once the clamp's driving force is positive, and
     annihilates there. The energy a crossing releases is booked (``phase_dissipated``): the
-    boundary waited on the node for the rest of the step and now moves on at fixed q (8 elements,
-    25 nm ring-down: 0.15 aJ, 8.6e-4 of U₀, at the first step, where the mode-shape start's
-    boundary runs from 26 nm to 9 nm; none later).
+    boundary waited on the node for the rest of the step and now moves on at fixed q (25 nm
+    ring-down, 3.2 periods: nothing on 8 elements, 4.4e-3 of U₀ on 16, docs/benchmarks.md).
     """
     n = beam.mesh.elements
     k = boundary.index
@@ -290,8 +289,8 @@ def initial_boundary(beam, q):
     (:func:`place` from mid-element), the energetic law's global minimum at fixed q; at X_MIN of
     element 0 for a start below rippling. Measured: the first element whose cubic's end curvature
     falls below κ₁ put the 8-element 25 nm mode-shape start's boundary at 26.1 nm, a local minimum
-    that vanished within the first step, and the boundary ran to 18.8 nm across a node, booking
-    0.84 aJ (5e-3 of U₀) once that crossing was made in substeps."""
+    that vanished within the first step, and the boundary ran to 9 nm across a node, booking
+    8.3e-4 of U₀; from the least energy (18.8 nm) the run books nothing."""
 
     def candidate(element):
         z, _ = place(beam, element_dofs(beam, q, element), jnp.array([0.5, 0.0, 0.0, 0.0]))

@@ -11,14 +11,15 @@ U(q0, z0) whatever z is, so the energy audit closes exactly as without the bound
 energetic law's f = 0 at the boundary (and the internal node's equilibrium) at the step's end, so
 z1 is where the boundary is at q1 and nothing is left to move (or book) after the step. (The first
 version solved R_z at mid-step, z1 = 2 z_mid − z0, and moved z1 to its least energy after each step:
-that alternating error booked 4.6 % of U₀ in the 8-element 25 nm ring-down, 8.6e-4 now.)
+that alternating error booked 4.6 % of U₀ in the 8-element 25 nm ring-down, nothing now.)
 
 Each iterate's z1 is the least energy of the split element at its q1 (:func:`place`, from the
 Newton update's ξ and the last internal node), so every iterate lies on z1 = z*(q1) and Newton
 solves R_q(q1, z*(q1)) = 0; measured: with z1 updated by the linearised step instead, the
 internal node's prediction near a node (u by −4e2 in one step) put Newton off the branch and it
-stalled. Where ξ reaches a bound its element's end pushes against, z is held (the boundary waits
-on the node; boundary_events moves it into the next element after the step).
+stalled. Where ξ reaches a bound its element's end pushes against, ξ is held and the internal
+node stays at its least energy (the boundary waits on the node; boundary_events moves it into the
+next element after the step).
 z lives in one element, so Newton condenses it there: that element's 8×8 block of J becomes
 c M_e + (h/2)(K_qq(x_mid) − K_qz(x_mid) K_zz(x1)⁻¹ K_zq(x1)) (not symmetric, so kept exact, not in
 modulus as the other elements' blocks: measured, the modulus there left Newton's linearisation 43 %
@@ -171,7 +172,8 @@ class _SharpAttempt(_Attempt):
         k_qz = jnp.where(b.on, mid[:8, 8:] * free[None, :], 0.0)
         k_zq = jnp.where(b.on, end[8:, :8] * free[:, None], 0.0)
         ke = branch_element_stiffness(beam, q_mid, b)
-        # ∂R_z/∂q1 = K_zq: twice (h/2)'s factor, so the condensed block is (h/2)(K_qq − K_qz K_zz⁻¹ K_zq)
+        # the q rows carry (h/2) K_qz δz, the z rows K_zq δq: the condensed block is
+        # (h/2)(K_qq − K_qz K_zz⁻¹ K_zq)
         ke = ke.at[b.index].set(jnp.where(b.on, mid[:8, :8] - k_qz @ inverse @ k_zq, ke[b.index]))
         own = jnp.arange(beam.mesh.elements) == b.index
         jacobian = layout.tangent_of(ke, self.c + h * res.g, h, exact=own & b.on)
