@@ -71,11 +71,12 @@ def _held(z, grad):
 
 
 def _scaled_inverse(k):
-    """|K|⁻¹ by Jacobi scaling, the eigenvalues in modulus. Scaling: the internal node's axial
-    stiffness falls as ξ³ towards a node (1.6e-2 against 6.6e2 for ξ at ξ = 1e-4) while the scaled
-    matrix keeps a condition of ~14. Modulus: near a node the split element's energy is concave in ξ
-    (measured: the exact direction took ξ from 2.5e-3 to the node while the energy pulled it inwards,
-    and the line search stalled), so z's Newton direction is made to descend in z."""
+    """|K|⁻¹ by Jacobi scaling, the eigenvalues in modulus. Scaling: the internal node's stiffnesses
+    fall towards a node as powers of x̄, while the scaled matrix at the least energy keeps
+    eigenvalues 0.13–1.87 down to ξ = 1e-5 (8 elements, 20 nm). Modulus: a safeguard where z1 is
+    not at a minimum (the first version measured its exact direction taking ξ out of the element
+    while the energy pulled it in); at the least energy, where every iterate's z1 now is, K_zz is
+    positive definite and this is K_zz⁻¹."""
     d = 1.0 / jnp.sqrt(jnp.maximum(jnp.abs(jnp.diag(k)), 1e-300))
     w, v = jnp.linalg.eigh(d[:, None] * k * d[None, :])
     w = jnp.maximum(jnp.abs(w), 1e-12 * jnp.max(jnp.abs(w)))
