@@ -222,15 +222,30 @@ def saddle_free_step(g, hess, free):
 def place(beam, dofs, z0):
     """The least energy of the split element over z at fixed nodes, ξ in [X_MIN, 1 − X_MIN] (held at
     a bound the energy pushes it against): (z, converged)."""
+    z, _, done = _local_minimisation(beam, dofs, z0)
+    return z, done
+
+
+def _local_minimisation(beam, dofs, z0):
+    """:func:`place`'s iteration: (z, iterations, converged)."""
     energy = lambda z: split_energy(beam, dofs, z)  # noqa: E731
+    value_and_grad = jax.value_and_grad(energy)
     lo, hi = X_MIN, 1.0 - X_MIN
+
+    def derivatives(z):
+        # U, ∇U and the Hessian in one forward-over-reverse pass over the 4 unit tangents (measured,
+        # 8 elements: 38 against 46 µs for value_and_grad and jax.hessian apart)
+        (e, g), (_, hess) = jax.vmap(
+            lambda t: jax.jvp(value_and_grad, (z,), (t,)), out_axes=((None, None), 0)
+        )(jnp.eye(4))
+        return e, g, hess
 
     def body(state):
         z, k, _ = state
-        e0, g = jax.value_and_grad(energy)(z)
+        e0, g, hess = derivatives(z)
         held = ((z[0] <= lo) & (g[0] > 0)) | ((z[0] >= hi) & (g[0] < 0))
         free = jnp.ones(4).at[0].set(jnp.where(held, 0.0, 1.0))
-        step, g = saddle_free_step(g, jax.hessian(energy)(z), free)
+        step, g = saddle_free_step(g, hess, free)
         # at most half an element in ξ and 10 ALONG in u_t a step (measured: on a straight beam the
         # energy is linear in ξ, and the Newton step, 4e24 in ξ, sent u_t to −3e9)
         step = step * jnp.minimum(1.0, jnp.minimum(0.5 / jnp.abs(step[0]), 10 * ALONG / jnp.abs(step[1])))
@@ -250,8 +265,8 @@ def place(beam, dofs, z0):
         _, k, done = state
         return (k < LOCAL_ITERATIONS) & ~done
 
-    z, _, done = jax.lax.while_loop(cond, body, (z0, jnp.array(0), jnp.array(False)))
-    return z, done & jnp.all(jnp.isfinite(z))
+    z, k, done = jax.lax.while_loop(cond, body, (z0, jnp.array(0), jnp.array(False)))
+    return z, k, done & jnp.all(jnp.isfinite(z))
 
 
 def boundary_events(beam, q, boundary: SharpBoundary):
@@ -278,10 +293,14 @@ def boundary_events(beam, q, boundary: SharpBoundary):
         jnp.where(down, jnp.array([1.0 - X_MIN, 0.0, 0.0, 0.0]), z1),
     )
     k1 = k + up.astype(int) - down.astype(int)
-    z = jnp.where(up | down, place(beam, element_dofs(beam, q, k1), z)[0], z)
-    new = SharpBoundary(boundary.active, k1, z)
-    released = sharp_energy(beam, q, boundary) - sharp_energy(beam, q, new)
-    return new, released
+
+    def cross(z):
+        new = SharpBoundary(boundary.active, k1, place(beam, element_dofs(beam, q, k1), z)[0])
+        return new.z, sharp_energy(beam, q, boundary) - sharp_energy(beam, q, new)
+
+    # only a crossing places and books (a cond: measured, 8 elements, ~10 % of a step's time otherwise)
+    z, released = jax.lax.cond(up | down, cross, lambda z: (z, jnp.zeros((), z.dtype)), z)
+    return SharpBoundary(boundary.active, k1, z), released
 
 
 def initial_boundary(beam, q):

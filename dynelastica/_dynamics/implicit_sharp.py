@@ -13,11 +13,12 @@ z1 is where the boundary is at q1 and nothing is left to move (or book) after th
 version solved R_z at mid-step, z1 = 2 z_mid − z0, and moved z1 to its least energy after each step:
 that alternating error booked 4.6 % of U₀ in the 8-element 25 nm ring-down, nothing now.)
 
-Each iterate's z1 is the least energy of the split element at its q1 (:func:`place`, from the
-Newton update's ξ and the last internal node), so every iterate lies on z1 = z*(q1) and Newton
-solves R_q(q1, z*(q1)) = 0; measured: with z1 updated by the linearised step instead, the
-internal node's prediction near a node (u by −4e2 in one step) put Newton off the branch and it
-stalled. Where ξ reaches a bound its element's end pushes against, ξ is held and the internal
+Each iterate's z1 is the least energy of the split element at its q1 (:func:`place`, started from
+the lower-energy of the linearised update of z and the last internal node with the update's ξ), so
+every iterate lies on z1 = z*(q1) and Newton solves R_q(q1, z*(q1)) = 0; measured: with z1 updated
+by the linearised step alone, the internal node's prediction near a node (u by −4e2 in one step)
+put Newton off the branch and it stalled, and placing only within 0.05 h of a node took 4.63
+Newton iterations a step against 3.71 (8 elements, 25 nm). Where ξ reaches a bound its element's end pushes against, ξ is held and the internal
 node stays at its least energy (the boundary waits on the node; boundary_events moves it into the
 next element after the step).
 z lives in one element, so Newton condenses it there: that element's 8×8 block of J becomes
@@ -110,9 +111,16 @@ class _SharpAttempt(_Attempt):
         return x[0], SharpBoundary(b.active, b.element, x[1])
 
     def advance(self, x, alpha, delta):
-        # q1 by the Newton update, z1 at the least energy at the new q1 from the update's ξ
+        # q1 by the Newton update, z1 at the least energy at the new q1 (:meth:`_placed`),
         q1 = x[0] + alpha * self.step.layout.free(delta[0])
-        return q1, self._placed(q1, x[1].at[0].add(alpha * delta[1][0]))
+        # from the better of the linearised update of z and the old internal node with the update's ξ
+        # (measured, 8-element 25 nm ring-down, 50 steps: 2.07 local iterations per placement against
+        # 2.63 from the second alone, 2.16 from the first alone, with longer tails)
+        beam, b = self.step.system.beam, self.phase0
+        dofs = element_dofs(beam, q1, b.index)
+        linear, moved = _clip(x[1] + alpha * delta[1]), _clip(x[1].at[0].add(alpha * delta[1][0]))
+        better = split_energy(beam, dofs, linear) <= split_energy(beam, dofs, moved)
+        return q1, self._placed(q1, jnp.where(better, linear, moved))
 
     def size(self, delta):
         # nm per unit of z: ξ h, and what the internal node moves, u_t x̄, u_n x̄² and (turn v x̄) × h,
@@ -132,18 +140,22 @@ class _SharpAttempt(_Attempt):
         q0, z0 = self.q0, self.phase0.z
         on = self.phase0.on
 
-        def gonzalez(q1, z1):
-            # g = (U(q1, z1) − U(q0, z0) + F_int(x_mid)·Δq)/(ΔqᵀMΔq), x_mid = (x0 + x1)/2
-            q_mid, dq = 0.5 * (q0 + q1), q1 - q0
-            grad_q = jax.grad(self._energy)(q_mid, 0.5 * (z0 + z1))
-            u1, grad_z = jax.value_and_grad(self._energy, 1)(q1, z1)
-            m_dq = layout.free(mass.matvec(layout.nodal(dq)))
-            norm2 = m_dq @ dq
-            e = u1 - self.u0 - grad_q @ dq
-            g = jnp.where(norm2 > 0, e / jnp.where(norm2 > 0, norm2, 1.0), 0.0)
-            return g, (-grad_q, m_dq, grad_z)
-
-        (g, (internal, m_dq, rz)), (dg, dg_z) = jax.value_and_grad(gonzalez, (0, 1), has_aux=True)(q1, z1)
+        # g = e/(ΔqᵀMΔq), e = U(q1, z1) − U(q0, z0) − ∇_qU(x_mid)·Δq, and its derivatives, with
+        # ∂e/∂q1 = ∇_qU(x1) − ∇_qU(x_mid) − ½ K_qq(x_mid) Δq, ∂e/∂z1 = ∇_zU(x1) − ½ K_zq(x_mid) Δq
+        # (one Hessian-vector product at x_mid, forward over reverse; measured, 8 elements: it compiles
+        # in 6.0 s against 7.0 s for reverse over reverse of e, the same run time within noise)
+        q_mid, dq = 0.5 * (q0 + q1), q1 - q0
+        gradient = jax.grad(self._energy, (0, 1))
+        (grad_q, _), (k_dq, kz_dq) = jax.jvp(gradient, (q_mid, 0.5 * (z0 + z1)), (dq, jnp.zeros_like(z1)))
+        u1, (grad_q1, rz) = jax.value_and_grad(self._energy, (0, 1))(q1, z1)
+        m_dq = layout.free(mass.matvec(layout.nodal(dq)))
+        norm2 = m_dq @ dq
+        positive = norm2 > 0
+        inverse_norm2 = jnp.where(positive, 1.0 / jnp.where(positive, norm2, 1.0), 0.0)
+        g = (u1 - self.u0 - grad_q @ dq) * inverse_norm2
+        dg = (grad_q1 - grad_q - 0.5 * k_dq - 2.0 * g * m_dq) * inverse_norm2
+        dg_z = (rz - 0.5 * kz_dq) * inverse_norm2
+        internal = -grad_q
         free = _held(z1, rz)
         rz = jnp.where(on, rz * free, 0.0)
         fields = self._momentum_residual(q1, internal, g, m_dq, dg)
