@@ -37,6 +37,27 @@ REPEATS = 5
 
 
 def _timed(system, solver, y0, dt, steps):
+    run = _compiled_run(system, solver, y0, dt, steps)
+    out = jax.block_until_ready(run(y0, dt))  # compile + warm-up
+    times = []
+    for _ in range(REPEATS):
+        start = time.perf_counter()
+        out = jax.block_until_ready(run(y0, dt))
+        times.append(time.perf_counter() - start)
+    return _per_step(solver, out, times)
+
+
+def _per_step(solver, out, times):
+    """(µs per step, median of ``times``, Newton iterations per step) of a run's output ``out``."""
+    _, state, n, result = out
+    assert result == diffrax.RESULTS.successful, result
+    iterations = float(state[1]) / int(n) if isinstance(solver, ImplicitMidpoint) else float("nan")
+    return 1e6 * float(np.median(times)) / int(n), iterations
+
+
+def _compiled_run(system, solver, y0, dt, steps):
+    """The jitted run of ``steps`` constant steps (end state and solver state saved), run(y0, dt)."""
+
     @jax.jit
     def run(y0, dt):
         sol = diffrax.diffeqsolve(
@@ -53,16 +74,7 @@ def _timed(system, solver, y0, dt, steps):
         )
         return sol.ys, sol.solver_state, sol.stats["num_steps"], sol.result
 
-    out = jax.block_until_ready(run(y0, dt))  # compile + warm-up
-    times = []
-    for _ in range(REPEATS):
-        start = time.perf_counter()
-        out = jax.block_until_ready(run(y0, dt))
-        times.append(time.perf_counter() - start)
-    _, state, n, result = out
-    assert result == diffrax.RESULTS.successful, result
-    iterations = float(state[1]) / int(n) if isinstance(solver, ImplicitMidpoint) else float("nan")
-    return 1e6 * float(np.median(times)) / int(n), iterations
+    return run
 
 
 def main(elements=ELEMENTS) -> None:

@@ -6,8 +6,8 @@ dynelastica/_dynamics/implicit_sharp.py). Printed, each part measured in this ru
 
 1. Cost per implicit step, cells against sharp, same mesh: the default tube (20-walled, 200 nm
    cantilever), mode 1 from rest at 25 nm, T₁/100, ``--steps`` steps, the end state only saved
-   (analysis/bench_implicit.py's timing: median of its repeats, second call), with the Newton
-   iterations per step.
+   (analysis/bench_implicit.py's compiled run; after a warm-up the two runs alternate, medians),
+   with the Newton iterations per step.
 2. The slow ramp of issue 13 (runs/slow_ramp_energetic.toml at each of ``--ramp-elements``,
    implicit): each representation's run status, the largest deviation of the load-point deflection
    from the static path over the path points the run reached (and over those above 5 nN: the ramp's
@@ -27,8 +27,9 @@ from __future__ import annotations
 import argparse
 import time
 
+import jax
 import numpy as np
-from bench_implicit import _timed
+from bench_implicit import _compiled_run, _per_step
 
 import dynelastica as d
 import dynelastica.resonance as dr
@@ -41,22 +42,30 @@ def _period(system) -> float:
     return 2 * np.pi / float(transverse_modes(system.beam)[0][0])
 
 
-def cost(elements, steps: int) -> None:
+def cost(elements, steps: int, repeats: int = 9) -> None:
     print(
-        f"1. cost per implicit step, mode 1 from rest at 25 nm, T1/100, {steps} steps (µs/step, Newton its/step)"
+        f"1. cost per implicit step, mode 1 from rest at 25 nm, T1/100, {steps} steps (µs/step, Newton its/step;"
+        f" the two runs alternate, {repeats} times each: medians)"
     )
     print(f"{'el':>3} {'cells µs':>9} {'its':>5} {'sharp µs':>9} {'its':>5} {'ratio':>6}")
     for n in elements:
-        row = []
+        runs = []
         for boundaries in ("cells", "sharp"):
             system = d.dynamic_beam(TUBE, "energetic", 200.0, n, boundaries=boundaries)
             y0 = d.initial_state(system, mode_state(system.beam, 1, 25.0))
-            try:
-                row.append(_timed(system, ImplicitMidpoint(), y0, _period(system) / 100, steps))
-            except AssertionError as failed:  # _timed asserts that the run succeeded
-                row.append((float("nan"), float("nan")))
-                print(f"{n:3d} {boundaries}: {str(failed)[:90]}")
-        (c, ci), (s, si) = row
+            dt = _period(system) / 100
+            run = _compiled_run(system, ImplicitMidpoint(), y0, dt, steps)
+            runs.append((run, y0, dt, jax.block_until_ready(run(y0, dt)), []))  # compile + warm-up
+        for _ in range(repeats):  # alternating: the shared machine's speed drifts (measured: 2x in an hour)
+            for run, y0, dt, _, times in runs:
+                start = time.perf_counter()
+                jax.block_until_ready(run(y0, dt))
+                times.append(time.perf_counter() - start)
+        try:
+            (c, ci), (s, si) = (_per_step(ImplicitMidpoint(), out, times) for _, _, _, out, times in runs)
+        except AssertionError as failed:  # _per_step asserts that the run succeeded
+            print(f"{n:3d}: {str(failed)[:90]}")
+            continue
         print(f"{n:3d} {c:9.1f} {ci:5.2f} {s:9.1f} {si:5.2f} {s / c:6.2f}", flush=True)
 
 

@@ -31,6 +31,7 @@ HEAVY_FIRST = (
     "test_dynamics.py",  # 99
     "test_docs.py",  # 94
     "test_kinetics_dynamics.py",  # 92
+    "test_sharp.py",  # 73 (2026-12-23; ran last before, and the suite's tail waited on it)
     "test_study.py",  # 66
     "test_reliability.py",  # 45
     "test_tip_load_methods.py",  # 39
