@@ -222,12 +222,6 @@ def saddle_free_step(g, hess, free):
 def place(beam, dofs, z0):
     """The least energy of the split element over z at fixed nodes, ξ in [X_MIN, 1 − X_MIN] (held at
     a bound the energy pushes it against): (z, converged)."""
-    z, _, done = _local_minimisation(beam, dofs, z0)
-    return z, done
-
-
-def _local_minimisation(beam, dofs, z0):
-    """:func:`place`'s iteration: (z, iterations, converged)."""
     energy = lambda z: split_energy(beam, dofs, z)  # noqa: E731
     value_and_grad = jax.value_and_grad(energy)
     lo, hi = X_MIN, 1.0 - X_MIN
@@ -265,8 +259,8 @@ def _local_minimisation(beam, dofs, z0):
         _, k, done = state
         return (k < LOCAL_ITERATIONS) & ~done
 
-    z, k, done = jax.lax.while_loop(cond, body, (z0, jnp.array(0), jnp.array(False)))
-    return z, k, done & jnp.all(jnp.isfinite(z))
+    z, _, done = jax.lax.while_loop(cond, body, (z0, jnp.array(0), jnp.array(False)))
+    return z, done & jnp.all(jnp.isfinite(z))
 
 
 def boundary_events(beam, q, boundary: SharpBoundary):

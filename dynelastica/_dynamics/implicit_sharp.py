@@ -18,9 +18,9 @@ the lower-energy of the linearised update of z and the last internal node with t
 every iterate lies on z1 = z*(q1) and Newton solves R_q(q1, z*(q1)) = 0; measured: with z1 updated
 by the linearised step alone, the internal node's prediction near a node (u by −4e2 in one step)
 put Newton off the branch and it stalled, and placing only within 0.05 h of a node took 4.63
-Newton iterations a step against 3.71 (8 elements, 25 nm). Where ξ reaches a bound its element's end pushes against, ξ is held and the internal
-node stays at its least energy (the boundary waits on the node; boundary_events moves it into the
-next element after the step).
+Newton iterations a step against 3.71 (8 elements, 25 nm). Where ξ reaches a bound its element's
+end pushes against, ξ is held and the internal node stays at its least energy (the boundary waits
+on the node; boundary_events moves it into the next element after the step).
 z lives in one element, so Newton condenses it there: that element's 8×8 block of J becomes
 c M_e + (h/2)(K_qq(x_mid) − K_qz(x_mid) K_zz(x1)⁻¹ K_zq(x1)) (not symmetric, so kept exact, not in
 modulus as the other elements' blocks: measured, the modulus there left Newton's linearisation 43 %
@@ -111,11 +111,11 @@ class _SharpAttempt(_Attempt):
         return x[0], SharpBoundary(b.active, b.element, x[1])
 
     def advance(self, x, alpha, delta):
-        # q1 by the Newton update, z1 at the least energy at the new q1 (:meth:`_placed`),
-        q1 = x[0] + alpha * self.step.layout.free(delta[0])
-        # from the better of the linearised update of z and the old internal node with the update's ξ
+        # q1 by the Newton update, z1 at the least energy at the new q1 (:meth:`_placed`) from the
+        # lower-energy of the linearised update of z and the old internal node with the update's ξ
         # (measured, 8-element 25 nm ring-down, 50 steps: 2.07 local iterations per placement against
         # 2.63 from the second alone, 2.16 from the first alone, with longer tails)
+        q1 = x[0] + alpha * self.step.layout.free(delta[0])
         beam, b = self.step.system.beam, self.phase0
         dofs = element_dofs(beam, q1, b.index)
         linear, moved = _clip(x[1] + alpha * delta[1]), _clip(x[1].at[0].add(alpha * delta[1][0]))
