@@ -25,6 +25,7 @@ Usage: python analysis/bench_sharp.py [--elements 4 8 16] [--steps 200] [--ramp-
 from __future__ import annotations
 
 import argparse
+import itertools
 import time
 
 import jax
@@ -69,48 +70,52 @@ def cost(elements, steps: int, repeats: int = 9) -> None:
         print(f"{n:3d} {c:9.1f} {ci:5.2f} {s:9.1f} {si:5.2f} {s / c:6.2f}", flush=True)
 
 
-def ramp(meshes) -> None:
+def ramp(meshes, slowdowns=(1,), representations=("cells", "sharp")) -> None:
     text = open("runs/slow_ramp_energetic.toml").read()
-    print("2. slow ramp (runs/slow_ramp_energetic.toml), implicit; dev = load-point deflection / static − 1")
     print(
-        f"{'el':>3} {'boundaries':>10} {'status':>9} {'reached':>7} {'max dev':>8} {'at nN':>6} {'max F>5':>8} "
-        f"{'at nN':>6} {'dev 22':>9} {'dev 25':>9} {'ℓ err 22':>8} {'ℓ err 25':>8} {'booked aJ':>9} {'wall s':>6}"
+        "2. slow ramp (runs/slow_ramp_energetic.toml, its duration × slow), implicit; dev = load-point "
+        "deflection / static − 1"
     )
-    for elements in meshes:
-        for boundaries in ("cells", "sharp"):
-            scene = d.parse_scene(
-                text.replace("elements = 48", f"elements = {elements}").replace(
-                    "duration = 1.0e6",
-                    f'duration = 1.0e6\nboundaries = "{boundaries}"\nsolver = "implicit"\nprogress = false',
-                )
+    print(
+        f"{'el':>3} {'slow':>4} {'boundaries':>10} {'status':>9} {'reached':>7} {'max dev':>8} {'at nN':>6} "
+        f"{'max F>5':>8} {'at nN':>6} {'dev 22':>9} {'dev 25':>9} {'ℓ err 22':>8} {'ℓ err 25':>8} {'booked aJ':>9} "
+        f"{'wall s':>6}"
+    )
+    for elements, slow, boundaries in itertools.product(meshes, slowdowns, representations):
+        scene = d.parse_scene(
+            text.replace("elements = 48", f"elements = {elements}").replace(
+                "duration = 1.0e6",
+                f'duration = {1.0e6 * slow:.6g}\nboundaries = "{boundaries}"\nsolver = "implicit"\n'
+                "progress = false",
             )
-            start = time.perf_counter()
-            result = d.solve_scene(scene)
-            wall = time.perf_counter() - start
-            static = np.asarray(result.static.deflection)
-            rippled_static = np.asarray(result.static.rippled_length)
-            force, deflection = np.asarray(result.path["force"]), np.asarray(result.path["deflection"])
-            rippled = np.asarray(result.path["rippled_length"])
-            m = deflection.size
-            loaded = force > 1.0  # the first points carry no load (0/0)
-            dev = np.where(loaded, deflection / np.where(loaded, static[:m], 1.0) - 1, 0.0)
-            i_all = int(np.argmax(np.abs(dev)))
-            i_5 = int(np.argmax(np.abs(np.where(force > 5.0, dev, 0.0))))
-            cells = []
-            for values in (dev, rippled - rippled_static[:m]):
-                for f_target in (22.0, 25.0):
-                    i = int(np.argmin(np.abs(force - f_target)))
-                    cells.append(values[i] if abs(force[i] - f_target) < 0.5 else np.nan)
-            outputs = result.trajectory.outputs
-            booked = float(np.asarray(outputs["phase_dissipated"])[-1]) if boundaries == "sharp" else np.nan
-            print(
-                f"{elements:3d} {boundaries:>10} {result.status.value:>9} {force[-1]:7.1f} {abs(dev[i_all]):8.2e} "
-                f"{force[i_all]:6.1f} {abs(dev[i_5]):8.2e} {force[i_5]:6.1f} {cells[0]:+9.2e} {cells[1]:+9.2e} "
-                f"{cells[2]:+8.3f} {cells[3]:+8.3f} {booked:9.2e} {wall:6.1f}",
-                flush=True,
-            )
-            if result.message:
-                print(f"    {result.message[:160]}")
+        )
+        start = time.perf_counter()
+        result = d.solve_scene(scene)
+        wall = time.perf_counter() - start
+        static = np.asarray(result.static.deflection)
+        rippled_static = np.asarray(result.static.rippled_length)
+        force, deflection = np.asarray(result.path["force"]), np.asarray(result.path["deflection"])
+        rippled = np.asarray(result.path["rippled_length"])
+        m = deflection.size
+        loaded = force > 1.0  # the first points carry no load (0/0)
+        dev = np.where(loaded, deflection / np.where(loaded, static[:m], 1.0) - 1, 0.0)
+        i_all = int(np.argmax(np.abs(dev)))
+        i_5 = int(np.argmax(np.abs(np.where(force > 5.0, dev, 0.0))))
+        cells = []
+        for values in (dev, rippled - rippled_static[:m]):
+            for f_target in (22.0, 25.0):
+                i = int(np.argmin(np.abs(force - f_target)))
+                cells.append(values[i] if abs(force[i] - f_target) < 0.5 else np.nan)
+        outputs = result.trajectory.outputs
+        booked = float(np.asarray(outputs["phase_dissipated"])[-1]) if boundaries == "sharp" else np.nan
+        print(
+            f"{elements:3d} {slow:4g} {boundaries:>10} {result.status.value:>9} {force[-1]:7.1f} {abs(dev[i_all]):8.2e} "
+            f"{force[i_all]:6.1f} {abs(dev[i_5]):8.2e} {force[i_5]:6.1f} {cells[0]:+9.2e} {cells[1]:+9.2e} "
+            f"{cells[2]:+8.3f} {cells[3]:+8.3f} {booked:9.2e} {wall:6.1f}",
+            flush=True,
+        )
+        if result.message:
+            print(f"    {result.message[:160]}")
 
 
 def ring_down(elements, per_period: int, periods: float = 3.2) -> None:
@@ -159,10 +164,11 @@ def main() -> None:
     parser.add_argument("--elements", type=int, nargs="+", default=[4, 8, 16])
     parser.add_argument("--steps", type=int, default=200)
     parser.add_argument("--ramp-elements", type=int, nargs="+", default=[12, 24])
+    parser.add_argument("--ramp-slowdowns", type=float, nargs="+", default=[1.0])
     parser.add_argument("--per-period", type=int, default=400)
     args = parser.parse_args()
     cost(args.elements, args.steps)
-    ramp(args.ramp_elements)
+    ramp(args.ramp_elements, args.ramp_slowdowns)
     ring_down(args.elements[:2], args.per_period)
 
 
