@@ -57,7 +57,8 @@ def cost(elements, steps: int, repeats: int = 9) -> None:
             dt = _period(system) / 100
             run = _compiled_run(system, ImplicitMidpoint(), y0, dt, steps)
             runs.append((run, y0, dt, jax.block_until_ready(run(y0, dt)), []))  # compile + warm-up
-        for _ in range(repeats):  # alternating: the shared machine's speed drifts (measured: 2x in an hour)
+        # alternating: the shared machine's speed drifts (measured: 1.5x within an hour)
+        for _ in range(repeats):
             for run, y0, dt, _, times in runs:
                 start = time.perf_counter()
                 jax.block_until_ready(run(y0, dt))
