@@ -39,12 +39,20 @@ REPEATS = 5
 def _timed(system, solver, y0, dt, steps):
     run = _compiled_run(system, solver, y0, dt, steps)
     out = jax.block_until_ready(run(y0, dt))  # compile + warm-up
-    times = []
-    for _ in range(REPEATS):
-        start = time.perf_counter()
-        out = jax.block_until_ready(run(y0, dt))
-        times.append(time.perf_counter() - start)
+    (times,) = _alternating([lambda: run(y0, dt)], REPEATS)
     return _per_step(solver, out, times)
+
+
+def _alternating(calls, repeats):
+    """Wall times (s) of each of ``calls`` (compiled already), ``repeats`` rounds of all of them in
+    turn: on a shared machine whose speed drifts, runs compared with each other alternate."""
+    times = [[] for _ in calls]
+    for _ in range(repeats):
+        for call, out in zip(calls, times, strict=True):
+            start = time.perf_counter()
+            jax.block_until_ready(call())
+            out.append(time.perf_counter() - start)
+    return times
 
 
 def _per_step(solver, out, times):

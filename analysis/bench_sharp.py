@@ -25,12 +25,13 @@ Usage: python analysis/bench_sharp.py [--elements 4 8 16] [--steps 200] [--ramp-
 from __future__ import annotations
 
 import argparse
+import functools
 import itertools
 import time
 
 import jax
 import numpy as np
-from bench_implicit import _compiled_run, _per_step
+from bench_implicit import _alternating, _compiled_run, _per_step
 
 import dynelastica as d
 import dynelastica.resonance as dr
@@ -56,15 +57,13 @@ def cost(elements, steps: int, repeats: int = 9) -> None:
             y0 = d.initial_state(system, mode_state(system.beam, 1, 25.0))
             dt = _period(system) / 100
             run = _compiled_run(system, ImplicitMidpoint(), y0, dt, steps)
-            runs.append((run, y0, dt, jax.block_until_ready(run(y0, dt)), []))  # compile + warm-up
+            runs.append((run, y0, dt, jax.block_until_ready(run(y0, dt))))  # compile + warm-up
         # alternating: the shared machine's speed drifts (measured: 1.5x within an hour)
-        for _ in range(repeats):
-            for run, y0, dt, _, times in runs:
-                start = time.perf_counter()
-                jax.block_until_ready(run(y0, dt))
-                times.append(time.perf_counter() - start)
+        times = _alternating([functools.partial(run, y0, dt) for run, y0, dt, _ in runs], repeats)
         try:
-            (c, ci), (s, si) = (_per_step(ImplicitMidpoint(), out, times) for _, _, _, out, times in runs)
+            (c, ci), (s, si) = (
+                _per_step(ImplicitMidpoint(), r[3], t) for r, t in zip(runs, times, strict=True)
+            )
         except AssertionError as failed:  # _per_step asserts that the run succeeded
             print(f"{n:3d}: {str(failed)[:90]}")
             continue
