@@ -13,6 +13,20 @@ if "DYNELASTICA_CACHE" not in os.environ:
     os.environ["DYNELASTICA_CACHE"] = tempfile.mkdtemp(prefix="dynelastica-suite-cache-")
     atexit.register(shutil.rmtree, os.environ["DYNELASTICA_CACHE"], ignore_errors=True)
 
+# The suite compiles without XLA's while-loop-invariant code motion, the HLO pass that took the most
+# of its compilation time (perf, test_mattiasson_table_and_independent_references: 31 % of the
+# test's samples in the HLO simplification pipeline, 9.5 % in this pass alone, the largest of
+# them). It only moves loop-invariant computations out of loop bodies, so the numbers are the same
+# (the main job printed the same table with and without it; test_study's sharded run, compiled
+# with it, was bitwise equal to the in-process one, compiled without). Measured 2026-12-23,
+# consecutive full runs on the 2-core machine: 12 min 28 s (23 min 9 s CPU) with the pass,
+# 8 min 54 s (16 min 39 s CPU) without; that test's compilation 19.0 s → 8.0 s, the sharp
+# ring-down test's 42 s → 32 s. Appended to the developer's own XLA_FLAGS; the subprocesses the
+# tests start inherit it.
+os.environ["XLA_FLAGS"] = (
+    os.environ.get("XLA_FLAGS", "") + " --xla_disable_hlo_passes=while-loop-invariant-code-motion"
+).strip()
+
 import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)

@@ -269,7 +269,8 @@ def test_sharded_and_dask_runs_match_the_in_process_one(stopped_and_resumed, tmp
     cache = tmp_path / "cache"
     env = {
         **os.environ,
-        "XLA_FLAGS": "--xla_force_host_platform_device_count=2",
+        # the suite's own XLA flags kept (tests/conftest.py)
+        "XLA_FLAGS": os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=2",
         "DYNELASTICA_CACHE": str(cache),
     }
     done = subprocess.run(
