@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import functools
 
+import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -51,6 +53,33 @@ def test_split_energy_is_translation_invariant_on_short_sub_elements():
         z = jnp.array([xi, 2e-3, -1e-3, 5e-4])
         a, b = sharp.split_energy(beam, dofs, z), sharp.split_energy(beam, shifted, z)
         assert abs(b / a - 1) < 1e-12
+
+
+def test_a_save_between_steps_across_a_node_splits_the_element_of_the_interpolated_position():
+    # diffrax saves the linear interpolation of two steps' states: element and ξ interpolated
+    # apart would put this boundary at 1.45 h (0.5 + 0.95), where both steps have it near node 1
+    system = sharp_system()
+    beam = system.beam
+    h = beam.mesh.element_length
+    q = mode_state(beam, 1, 25.0)
+    before = sharp.SharpBoundary(1.0, 0, jnp.array([0.9, 0.0, 0.0, 0.0]))
+    after = sharp.SharpBoundary(1.0, 1, jnp.array([0.1, 0.0, 0.0, 0.0]))
+    blend = jax.tree.map(lambda a, b: 0.5 * (a + b), before, after)
+    saved = sharp.between_steps(beam, q, blend)
+    assert int(saved.index) == 1  # the element of the interpolated position, 1.0 h
+    # there z is at its least energy at q, as at a step's end: this q's boundary lies in element 0
+    # (18.8 nm), so in element 1 ξ is held at X_MIN, pushed against it, the internal node free
+    dofs = sharp.element_dofs(beam, q, 1)
+    grad = np.asarray(jax.grad(lambda z: sharp.split_energy(beam, dofs, z))(saved.z))
+    assert float(saved.z[0]) == sharp.X_MIN and grad[0] > 0
+    assert np.max(np.abs(grad[1:])) < 1e-9 * float(sharp.split_energy(beam, dofs, saved.z)) / h
+    # within one element the interpolated boundary is kept as it is
+    inside = jax.tree.map(
+        lambda a, b: 0.5 * (a + b), before, eqx.tree_at(lambda b: b.z, before, before.z * 0.5)
+    )
+    kept = sharp.between_steps(beam, q, inside)
+    np.testing.assert_array_equal(np.asarray(kept.z), np.asarray(inside.z))
+    assert int(kept.index) == 0
 
 
 def test_sharp_ring_down_closes_its_energy_audit_and_annihilates_at_the_clamp():

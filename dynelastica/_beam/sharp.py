@@ -197,6 +197,30 @@ def sharp_energy(beam, q, boundary: SharpBoundary):
     return plain + jnp.where(boundary.on, own - smooth[jnp.minimum(k, beam.mesh.elements - 1)], 0.0)
 
 
+def between_steps(beam, q, boundary: SharpBoundary) -> SharpBoundary:
+    """The boundary of a state diffrax interpolated linearly between two steps (at its save times),
+    at coordinates ``q``. Across a node crossing the two steps' elements differ by one, and
+    ``element`` and ξ interpolated apart put the boundary anywhere in either element (measured,
+    the 12-element rate → 0 cantilever: saves 5 nm off both steps' boundaries, and audit jumps of
+    0.6 % of the largest energy that the next save undid); their sum element + ξ is the
+    interpolated position s_b/h itself. The element that holds that position is split there, and
+    z is placed at its least energy at ``q`` (:func:`place`, from that ξ), as the step leaves z at
+    its own q: the energetic law's boundary at the interpolated coordinates (the same run's audit:
+    2.3e-5 of the largest energy, against 2.3e-4 with the internal node zeroed and 4.9e-4 with it
+    interpolated between the two elements). Within one element, and at a step's own time, this is
+    the boundary as interpolated."""
+    s = boundary.element + boundary.z[0]
+    element = jnp.clip(jnp.floor(s), 0, beam.mesh.elements - 1)
+    xi = jnp.clip(s - element, X_MIN, 1.0 - X_MIN)
+    crossing = jnp.abs(boundary.element - jnp.round(boundary.element)) > 1e-9
+
+    def placed(xi):
+        return place(beam, element_dofs(beam, q, element.astype(int)), jnp.zeros(4).at[0].set(xi))[0]
+
+    z = jax.lax.cond(crossing, placed, lambda xi: boundary.z.at[0].set(xi), xi)
+    return SharpBoundary(boundary.active, element, z)
+
+
 def position(beam, q, boundary: SharpBoundary):
     """s_b, nm: inside the split element, or on its first node; 0 without a boundary, L for a tube
     rippled throughout."""

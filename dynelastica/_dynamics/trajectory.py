@@ -6,7 +6,7 @@ import diffrax
 import equinox as eqx
 from jaxtyping import Array, Float
 
-from .._beam.sharp import SharpBoundary
+from .._beam.sharp import SharpBoundary, between_steps
 from .._beam.sharp import position as sharp_position
 from .._status import Status
 from .guards import relative_imbalance
@@ -71,6 +71,8 @@ def standard_outputs(system: MechanicalSystem, t, y: State) -> dict[str, Array]:
 
 def save_at(system, ts, extra, **kwargs) -> diffrax.SaveAt:
     def save(t, y, args):
+        if isinstance(y.phase, SharpBoundary):  # y is interpolated between two steps
+            y = eqx.tree_at(lambda y: y.phase, y, between_steps(system.beam, y.q, y.phase))
         out = standard_outputs(system, t, y)
         if extra is not None:
             out.update(extra(system, t, y))
