@@ -18,7 +18,11 @@ if "DYNELASTICA_CACHE" not in os.environ:
 # test's samples in the HLO simplification pipeline, 9.5 % in this pass alone, the largest of
 # them). It only moves loop-invariant computations out of loop bodies, so the numbers are the same
 # (the main job printed the same table with and without it; test_study's sharded run, compiled
-# with it, was bitwise equal to the in-process one, compiled without). Measured 2026-12-23,
+# with it, was bitwise equal to the in-process one, compiled without; so was test_reliability's
+# 800 nm Verlet vibration, run with and without it, to its last bit). LLVM at -O0
+# (--xla_backend_optimization_level=0) is not used: it changed that vibration's audits (their
+# ratio 4.85 → 6.55, the test failed) and saved nothing (9 min 10 s against 9 min 21 s, 2026-12-24,
+# one run each). Measured 2026-12-23,
 # consecutive full runs on the 2-core machine: 12 min 28 s (23 min 9 s CPU) with the pass,
 # 8 min 54 s (16 min 39 s CPU) without; that test's compilation 19.0 s → 8.0 s, the sharp
 # ring-down test's 42 s → 32 s. Appended to the developer's own XLA_FLAGS; the subprocesses the
