@@ -57,7 +57,8 @@ def test_split_energy_is_translation_invariant_on_short_sub_elements():
 
 def test_a_save_between_steps_across_a_node_splits_the_element_of_the_interpolated_position():
     # diffrax saves the linear interpolation of two steps' states: element and ξ interpolated
-    # apart would put this boundary at 1.45 h (0.5 + 0.95), where both steps have it near node 1
+    # apart (element 0.5, read as 0; ξ 0.5) would put this boundary at 0.5 h, where the two steps
+    # have it at 0.9 h and 1.1 h
     system = sharp_system()
     beam = system.beam
     h = beam.mesh.element_length
@@ -78,7 +79,7 @@ def test_a_save_between_steps_across_a_node_splits_the_element_of_the_interpolat
         lambda a, b: 0.5 * (a + b), before, eqx.tree_at(lambda b: b.z, before, before.z * 0.5)
     )
     kept = sharp.between_steps(beam, q, inside)
-    np.testing.assert_array_equal(np.asarray(kept.z), np.asarray(inside.z))
+    np.testing.assert_array_equal(np.asarray(kept.z), np.asarray(inside.z))  # to the last bit
     assert int(kept.index) == 0
 
 

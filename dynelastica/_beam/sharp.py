@@ -207,17 +207,19 @@ def between_steps(beam, q, boundary: SharpBoundary) -> SharpBoundary:
     z is placed at its least energy at ``q`` (:func:`place`, from that ξ), as the step leaves z at
     its own q: the energetic law's boundary at the interpolated coordinates (the same run's audit:
     2.3e-5 of the largest energy, against 2.3e-4 with the internal node zeroed and 4.9e-4 with it
-    interpolated between the two elements). Within one element, and at a step's own time, this is
-    the boundary as interpolated."""
-    s = boundary.element + boundary.z[0]
-    element = jnp.clip(jnp.floor(s), 0, beam.mesh.elements - 1)
-    xi = jnp.clip(s - element, X_MIN, 1.0 - X_MIN)
+    interpolated between the two elements). Within one element, and at a step's own time, the
+    boundary is kept as interpolated."""
     crossing = jnp.abs(boundary.element - jnp.round(boundary.element)) > 1e-9
+    s = boundary.element + boundary.z[0]
+    element = jnp.where(
+        crossing, jnp.clip(jnp.floor(s), 0, beam.mesh.elements - 1), jnp.round(boundary.element)
+    )
 
-    def placed(xi):
+    def placed(z):
+        xi = jnp.clip(s - element, X_MIN, 1.0 - X_MIN)
         return place(beam, element_dofs(beam, q, element.astype(int)), jnp.zeros(4).at[0].set(xi))[0]
 
-    z = jax.lax.cond(crossing, placed, lambda xi: boundary.z.at[0].set(xi), xi)
+    z = jax.lax.cond(crossing, placed, lambda z: z, boundary.z)
     return SharpBoundary(boundary.active, element, z)
 
 
