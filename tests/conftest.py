@@ -22,11 +22,13 @@ if "DYNELASTICA_CACHE" not in os.environ:
 # 800 nm Verlet vibration, run with and without it, to its last bit). LLVM at -O0
 # (--xla_backend_optimization_level=0) is not used: it changed that vibration's audits (their
 # ratio 4.85 → 6.55, the test failed) and saved nothing (9 min 10 s against 9 min 21 s, 2026-12-24,
-# one run each). Measured 2026-12-23,
-# consecutive full runs on the 2-core machine: 12 min 28 s (23 min 9 s CPU) with the pass,
-# 8 min 54 s (16 min 39 s CPU) without; that test's compilation 19.0 s → 8.0 s, the sharp
-# ring-down test's 42 s → 32 s. Appended to the developer's own XLA_FLAGS; the subprocesses the
-# tests start inherit it.
+# one run each). Measured alternately on the 2-core machine, 2026-12-24: test_tip_load,
+# test_implicit and test_resonance on 2 workers took 190 and 182 s without the pass, 219 and
+# 202 s with it (0.88×); test_mattiasson_table_and_independent_references compiled in 8.0 s
+# against 19.0 s. (Two full runs made one after the other on 2026-12-23, 12 min 28 s with the
+# pass and 8 min 54 s without, also carried the machine's drift: the same suite without it took
+# 9 min 21 s and 11 min 23 s an hour apart.) Appended to the developer's own XLA_FLAGS; the
+# subprocesses the tests start inherit it.
 os.environ["XLA_FLAGS"] = (
     os.environ.get("XLA_FLAGS", "") + " --xla_disable_hlo_passes=while-loop-invariant-code-motion"
 ).strip()
