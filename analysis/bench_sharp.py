@@ -19,7 +19,7 @@ dynelastica/_dynamics/implicit_sharp.py). Printed, each part measured in this ru
    energy audit.
 
 Usage: python analysis/bench_sharp.py [--elements 4 8 16] [--steps 200] [--ramp-elements 12 24]
-       [--per-period 400]
+       [--per-period 400] [--ring-elements 4 8 16 32] [--rtol 1e-10] [--parts cost ramp ring]
 """
 
 from __future__ import annotations
@@ -118,10 +118,11 @@ def ramp(meshes, slowdowns=(1,), representations=("cells", "sharp")) -> None:
             print(f"    {result.message[:160]}")
 
 
-def ring_down(elements, per_period: int, periods: float = 3.2) -> None:
+def ring_down(elements, per_period: int, periods: float = 3.2, rtol: float = 1e-10) -> None:
     print(
-        f"3. ring-down, mode 1 at 25 nm, implicit T1/{per_period}, {periods:g} periods: B_eff/B = (ω/ω1)² "
-        "(zero crossings of the tip), and for the sharp one the energy its moves booked and its nucleations"
+        f"3. ring-down, mode 1 at 25 nm, implicit T1/{per_period} (Newton rtol {rtol:g}), {periods:g} periods:"
+        " B_eff/B = (ω/ω1)² (zero crossings of the tip), and for the sharp one the energy its moves booked"
+        " and its nucleations"
     )
     print(
         f"{'el':>3} {'cells B/B':>10} {'sharp':>9} {'B_eff/B':>10} {'booked/U0':>10} {'nucl.':>6} {'audit':>9}"
@@ -137,7 +138,7 @@ def ring_down(elements, per_period: int, periods: float = 3.2) -> None:
                 y0,
                 periods * period,
                 saves=int(periods * per_period) + 1,
-                solver=ImplicitMidpoint(),
+                solver=ImplicitMidpoint(rtol=rtol),
                 dt=period / per_period,
                 progress=False,
             )
@@ -166,10 +167,18 @@ def main() -> None:
     parser.add_argument("--ramp-elements", type=int, nargs="+", default=[12, 24])
     parser.add_argument("--ramp-slowdowns", type=float, nargs="+", default=[1.0])
     parser.add_argument("--per-period", type=int, default=400)
+    parser.add_argument("--ring-elements", type=int, nargs="+", help="default: the first two of --elements")
+    parser.add_argument("--rtol", type=float, default=1e-10, help="the ring-down's Newton rtol")
+    parser.add_argument(
+        "--parts", nargs="+", choices=("cost", "ramp", "ring"), default=["cost", "ramp", "ring"]
+    )
     args = parser.parse_args()
-    cost(args.elements, args.steps)
-    ramp(args.ramp_elements, args.ramp_slowdowns)
-    ring_down(args.elements[:2], args.per_period)
+    if "cost" in args.parts:
+        cost(args.elements, args.steps)
+    if "ramp" in args.parts:
+        ramp(args.ramp_elements, args.ramp_slowdowns)
+    if "ring" in args.parts:
+        ring_down(args.ring_elements or args.elements[:2], args.per_period, rtol=args.rtol)
 
 
 if __name__ == "__main__":

@@ -245,9 +245,10 @@ def saddle_free_step(g, hess, free):
     return -scale * (vec @ ((vec.T @ (scale * g)) / lam)), g
 
 
-def place(beam, dofs, z0):
+def place(beam, dofs, z0, hold=False):
     """The least energy of the split element over z at fixed nodes, ξ in [X_MIN, 1 − X_MIN] (held at
-    a bound the energy pushes it against): (z, converged)."""
+    a bound the energy pushes it against; held where it is, the internal node alone placed, with
+    ``hold``): (z, converged)."""
     energy = lambda z: split_energy(beam, dofs, z)  # noqa: E731
     value_and_grad = jax.value_and_grad(energy)
     lo, hi = X_MIN, 1.0 - X_MIN
@@ -263,7 +264,7 @@ def place(beam, dofs, z0):
     def body(state):
         z, k, _ = state
         e0, g, hess = derivatives(z)
-        held = ((z[0] <= lo) & (g[0] > 0)) | ((z[0] >= hi) & (g[0] < 0))
+        held = hold | ((z[0] <= lo) & (g[0] > 0)) | ((z[0] >= hi) & (g[0] < 0))
         free = jnp.ones(4).at[0].set(jnp.where(held, 0.0, 1.0))
         step, g = saddle_free_step(g, hess, free)
         # at most half an element in ξ and 10 ALONG in u_t a step (measured: on a straight beam the
@@ -293,13 +294,24 @@ def boundary_events(beam, q, boundary: SharpBoundary):
     """The boundary after a step ends at ``q``: (new boundary, energy released U(q, old) − U(q, new)).
 
     The step leaves z at its least energy at ``q`` (dynelastica/_dynamics/implicit_sharp.py), ξ in
-    [X_MIN, 1 − X_MIN]. A boundary at its element's far end passes into the next element (at
-    ξ = X_MIN), one at its near end into the previous one (at 1 − X_MIN), where z moves to that
-    element's least energy at ``q``, so that the next step starts from it. At s = 0 it waits at
-    X_MIN; it nucleates from there within a step once the clamp's driving force is positive, and
-    annihilates there. The energy a crossing releases is booked (``phase_dissipated``): the
-    boundary waited on the node for the rest of the step and now moves on at fixed q (25 nm
-    ring-down, 3.2 periods: nothing on 8 elements, 4.4e-3 of U₀ on 16, docs/benchmarks.md).
+    [X_MIN, 1 − X_MIN]. A boundary the step left on its element's far end passes into the next
+    element at ξ = X_MIN, one on its near end into the previous one at 1 − X_MIN: onto the same
+    node, ξ held there and only the internal node placed at its least energy at ``q``. So the
+    boundary does not move at fixed q. The next step's Newton iteration takes it on (its z1 is the
+    least energy at q1), and what U gives up on the way goes into the motion through the discrete
+    gradient instead of into the booking (``phase_dissipated``). Measured, 25 nm ring-down, T₁/400,
+    3.2 periods: placing z at the least energy of the next element at fixed q (the earlier version)
+    moved the boundary up to 0.2 h at once and booked 4.4e-3 of U₀ on 16 elements, 8.0e-3 on 32;
+    this books 1.4e-5 and 9e-6 (the X_MIN h sub-elements and the internal node). With the internal
+    node zeroed instead of placed, Newton diverged after a crossing (16 elements, T₁/800).
+
+    A node that both elements push the boundary towards keeps it: the element cubics' curvatures
+    differ at a node, so U(s_b) at fixed q may have its least energy on a node, at a kink. The
+    boundary crosses only where the next element pulls it on (∂U/∂ξ < 0 there going up, > 0 going
+    down); otherwise it stays on the node, and the next step tries again. Measured: crossing
+    regardless, the 32-element ring-down's boundary went back and forth across a node at every step
+    and Newton failed at step 806. At s = 0 the boundary waits at X_MIN; it nucleates from there
+    within a step once the clamp's driving force is positive, and annihilates there.
     """
     n = beam.mesh.elements
     k = boundary.index
@@ -315,11 +327,17 @@ def boundary_events(beam, q, boundary: SharpBoundary):
     k1 = k + up.astype(int) - down.astype(int)
 
     def cross(z):
-        new = SharpBoundary(boundary.active, k1, place(beam, element_dofs(beam, q, k1), z)[0])
-        return new.z, sharp_energy(beam, q, boundary) - sharp_energy(beam, q, new)
+        dofs = element_dofs(beam, q, k1)
+        z = place(beam, dofs, z, hold=True)[0]
+        pull = jax.grad(lambda z: split_energy(beam, dofs, z))(z)[0]
+        moves = jnp.where(up, pull < 0, pull > 0)
+        new = SharpBoundary(boundary.active, jnp.where(moves, k1, k), jnp.where(moves, z, z1))
+        return new.element, new.z, sharp_energy(beam, q, boundary) - sharp_energy(beam, q, new)
 
     # only a crossing places and books (a cond: measured, 8 elements, ~10 % of a step's time otherwise)
-    z, released = jax.lax.cond(up | down, cross, lambda z: (z, jnp.zeros((), z.dtype)), z)
+    k1, z, released = jax.lax.cond(
+        up | down, cross, lambda z: (k.astype(float), z1, jnp.zeros((), z.dtype)), z
+    )
     return SharpBoundary(boundary.active, k1, z), released
 
 
