@@ -86,25 +86,30 @@ def test_a_save_between_steps_across_a_node_splits_the_element_of_the_interpolat
 def test_a_crossing_keeps_the_boundary_on_its_node_and_a_node_pushed_from_both_sides_holds_it():
     # this q's least energy lies in element 0 (18.8 nm of 50): from element 1's first node the
     # boundary passes into element 0 onto the same node, ξ = 1 − X_MIN, the internal node alone
-    # placed; placing ξ too (the earlier version) moved it to 18.8 nm at fixed q and booked that
+    # placed; placing ξ too (the earlier version) moved it to 0.15 h at fixed q and booked that
     system = sharp_system()
     beam = system.beam
-    q = mode_state(beam, 1, 25.0)
-    energy = float(sharp.sharp_energy(beam, q, d.initial_state(system, q).phase))
-    start = sharp.SharpBoundary(1.0, 1, jnp.array([sharp.X_MIN, 0.0, 0.0, 0.0]))
-    moved, released = sharp.boundary_events(beam, q, start)
+
+    @jax.jit  # one compilation: 19 s on a fresh cache, against 42 s with the pieces called apart
+    def crossings(q):
+        start = sharp.SharpBoundary(1.0, 1, jnp.array([sharp.X_MIN, 0.0, 0.0, 0.0]))
+        moved, released = sharp.boundary_events(beam, q, start)
+        dofs = sharp.element_dofs(beam, q, 0)
+        grad = jax.grad(lambda z: sharp.split_energy(beam, dofs, z))(moved.z)
+        kept, released_back = sharp.boundary_events(beam, q, moved)
+        return moved, released, grad, sharp.sharp_energy(beam, q, moved), kept, released_back
+
+    moved, released, grad, energy, kept, released_back = crossings(mode_state(beam, 1, 25.0))
     assert int(moved.index) == 0 and float(moved.z[0]) == 1.0 - sharp.X_MIN
-    dofs = sharp.element_dofs(beam, q, 0)
-    grad = np.asarray(jax.grad(lambda z: sharp.split_energy(beam, dofs, z))(moved.z))
+    grad, energy = np.asarray(grad), float(energy)
     assert grad[0] > 0  # element 0 pulls it on (down): the next step moves it
     assert np.max(np.abs(grad[1:])) < 1e-9 * energy / beam.mesh.element_length
     # what the X_MIN h sub-elements and the internal node give up: measured 1.9e-6 of U
     assert 0 < float(released) < 1e-5 * energy
     # back up: element 1 pushes it back onto the node (∂U/∂ξ > 0 at its X_MIN), so it stays
-    kept, released = sharp.boundary_events(beam, q, moved)
     assert int(kept.index) == 0
     np.testing.assert_array_equal(np.asarray(kept.z), np.asarray(moved.z))
-    assert float(released) == 0.0
+    assert float(released_back) == 0.0
 
 
 def test_sharp_ring_down_closes_its_energy_audit_and_annihilates_at_the_clamp():
