@@ -14,7 +14,8 @@ dynelastica/_dynamics/implicit_sharp.py). Printed, each part measured in this ru
    start rings in the harmonic range with either representation), the deflection's deviation and
    the rippled length's error (nm) at 22 / 25 nN, the energy the sharp boundary booked, the wall time.
 3. The mode-1 ring-down at 25 nm (implicit, T₁/``--per-period``, 3.2 periods), cells and sharp:
-   B_eff/B = (ω/ω₁)² from the tip's zero crossings, the energy the sharp boundary's moves booked
+   B_eff/B = (ω/ω₁)² from the zero crossings of the tip and of the linear mode-1 coordinate
+   φ₁ᵀM(q − q_rest)/(φ₁ᵀMφ₁) (the higher modes drop out of it), the energy the sharp boundary's moves booked
    (a fraction of U₀), its nucleations (saves where the rippled length rises past 1e-3 h), and the
    energy audit.
 
@@ -30,6 +31,7 @@ import itertools
 import time
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 from bench_implicit import _alternating, _compiled_run, _per_step
 
@@ -118,14 +120,36 @@ def ramp(meshes, slowdowns=(1,), representations=("cells", "sharp")) -> None:
             print(f"    {result.message[:160]}")
 
 
+def _mode_1(system):
+    """``outputs`` for ``d.simulate``: the linear mode-1 coordinate a₁ = φ₁ᵀM(q − q_rest)/(φ₁ᵀMφ₁),
+    in nm of tip deflection (the higher modes, mass-orthogonal to φ₁, drop out to first order)."""
+    beam = system.beam
+    phi = np.asarray(transverse_modes(beam)[1][:, 0])
+    mass = np.asarray(beam.mass_matrix())
+    tip = int(np.flatnonzero(beam.free == 4 * beam.mesh.elements + 1)[0])
+    weights = jnp.asarray(mass @ phi * (phi[tip] / (phi @ mass @ phi)))
+    rest = beam.rest()
+    return lambda system, t, y: {"mode_1": weights @ (y.q - rest)}
+
+
+def _stiffness_ratio(time, signal, period) -> float:
+    """B_eff/B = (ω/ω₁)² from the zero crossings of ``signal`` (NaN where it holds < 2 periods)."""
+    try:
+        omega = dr.zero_crossing_frequency(np.asarray(time), signal)
+    except d.DynelasticaError:  # a failed run may hold fewer than two periods
+        return float("nan")
+    return float((omega * period / (2 * np.pi)) ** 2)
+
+
 def ring_down(elements, per_period: int, periods: float = 3.2, rtol: float = 1e-10) -> None:
     print(
         f"3. ring-down, mode 1 at 25 nm, implicit T1/{per_period} (Newton rtol {rtol:g}), {periods:g} periods:"
-        " B_eff/B = (ω/ω1)² (zero crossings of the tip), and for the sharp one the energy its moves booked"
-        " and its nucleations"
+        " B_eff/B = (ω/ω1)² from the zero crossings of the tip and (mode-1) of the linear mode-1"
+        " coordinate, and for the sharp one the energy its moves booked and its nucleations"
     )
     print(
-        f"{'el':>3} {'cells B/B':>10} {'sharp':>9} {'B_eff/B':>10} {'booked/U0':>10} {'nucl.':>6} {'audit':>9}"
+        f"{'el':>3} {'cells B/B':>10} {'mode-1':>9} {'sharp':>9} {'B_eff/B':>10} {'mode-1':>9} {'booked/U0':>10}"
+        f" {'nucl.':>6} {'audit':>9}"
     )
     for n in elements:
         row = []
@@ -141,21 +165,18 @@ def ring_down(elements, per_period: int, periods: float = 3.2, rtol: float = 1e-
                 solver=ImplicitMidpoint(rtol=rtol),
                 dt=period / per_period,
                 progress=False,
+                outputs=_mode_1(system),
             )
             out = {k: np.asarray(v) for k, v in run.outputs.items()}
-            try:
-                omega = dr.zero_crossing_frequency(np.asarray(run.time), out["tip_displacement"][:, 1])
-                ratio = (omega * period / (2 * np.pi)) ** 2
-            except d.DynelasticaError:  # a failed run may hold fewer than two periods
-                ratio = float("nan")
-            row.append((run, out, ratio))
-        (_, _, cells), (run, out, sharp) = row
+            tip = _stiffness_ratio(run.time, out["tip_displacement"][:, 1], period)
+            row.append((run, out, tip, _stiffness_ratio(run.time, out["mode_1"], period)))
+        (_, _, cells, cells_1), (run, out, sharp, sharp_1) = row
         rippled = out["rippled_length"] > 1e-3 * system.beam.mesh.element_length
         nucleations = int(np.sum(rippled[1:] & ~rippled[:-1]))
         booked = out["phase_dissipated"][-1] / out["elastic"][0]
         print(
-            f"{n:3d} {cells:10.7f} {run.status.value:>9} {sharp:10.7f} {booked:10.2e} {nucleations:6d} "
-            f"{run.relative_imbalance:9.1e}",
+            f"{n:3d} {cells:10.7f} {cells_1:9.6f} {run.status.value:>9} {sharp:10.7f} {sharp_1:9.6f}"
+            f" {booked:10.2e} {nucleations:6d} {run.relative_imbalance:9.1e}",
             flush=True,
         )
 
