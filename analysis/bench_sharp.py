@@ -126,9 +126,9 @@ def _mode_1(system):
     beam = system.beam
     phi = np.asarray(transverse_modes(beam)[1][:, 0])
     mass = np.asarray(beam.mass_matrix())
-    tip = int(np.flatnonzero(beam.free == 4 * beam.mesh.elements + 1)[0])
-    weights = jnp.asarray(mass @ phi * (phi[tip] / (phi @ mass @ phi)))
     rest = beam.rest()
+    tip = float(beam.tip(rest + phi)[1] - beam.tip(rest)[1])  # φ₁'s transverse tip deflection
+    weights = jnp.asarray(mass @ phi * (tip / (phi @ mass @ phi)))
     return lambda system, t, y: {"mode_1": weights @ (y.q - rest)}
 
 
@@ -141,7 +141,7 @@ def _stiffness_ratio(time, signal, period) -> float:
     return float((omega * period / (2 * np.pi)) ** 2)
 
 
-def ring_down(elements, per_period: int, periods: float = 3.2, rtol: float = 1e-10) -> None:
+def ring_down(elements, per_period: int, periods: float = 3.2, rtol: float = ImplicitMidpoint.rtol) -> None:
     print(
         f"3. ring-down, mode 1 at 25 nm, implicit T1/{per_period} (Newton rtol {rtol:g}), {periods:g} periods:"
         " B_eff/B = (ω/ω1)² from the zero crossings of the tip and (mode-1) of the linear mode-1"
@@ -189,7 +189,9 @@ def main() -> None:
     parser.add_argument("--ramp-slowdowns", type=float, nargs="+", default=[1.0])
     parser.add_argument("--per-period", type=int, default=400)
     parser.add_argument("--ring-elements", type=int, nargs="+", help="default: the first two of --elements")
-    parser.add_argument("--rtol", type=float, default=1e-10, help="the ring-down's Newton rtol")
+    parser.add_argument(
+        "--rtol", type=float, default=ImplicitMidpoint.rtol, help="the ring-down's Newton rtol"
+    )
     parser.add_argument(
         "--parts", nargs="+", choices=("cost", "ramp", "ring"), default=["cost", "ramp", "ring"]
     )
