@@ -15,7 +15,7 @@ import dynelastica as d
 from dynelastica._resonance.backbone import backbone
 from dynelastica._resonance.branch import branch
 from dynelastica._resonance.reference import euler_bernoulli_frequency, rippling_amplitude
-from dynelastica._resonance.ringdown import ring_down_curve
+from dynelastica._resonance.ringdown import ring_down_curve, ring_down_lanes
 from dynelastica._resonance.shooting import shooting_problem
 from dynelastica._scene.run_dynamic import build
 
@@ -155,6 +155,20 @@ def test_shooting_refuses_a_dissipative_law():
     system, _, _ = build(frictional)
     with pytest.raises(d.DynelasticaError, match="conservative"):
         shooting_problem(system)
+
+
+def test_the_gauss_point_routes_refuse_a_sharp_boundary_instead_of_freezing_it():
+    # they never place the boundary: Verlet (ring-downs) and the shooting flow would hold its
+    # internal node where the start put it, a silently wrong orbit
+    system = d.dynamic_beam(d.Tube.from_preset("20-walled"), "energetic", 200.0, 2, boundaries="sharp")
+    for call in (
+        lambda: shooting_problem(system),
+        lambda: ring_down_curve(system, [20.0]),
+        lambda: ring_down_lanes([system], [[20.0]]),
+        lambda: backbone(system, [20.0], progress=False),
+    ):
+        with pytest.raises(d.DynelasticaError, match='boundaries = "sharp"'):
+            call()
 
 
 def test_held_out_tube_softening_against_an_independent_single_mode_model():

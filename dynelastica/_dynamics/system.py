@@ -184,6 +184,17 @@ def _initial_boundary(beam, q):
     return initial_boundary(beam, q)
 
 
+def require_cells(system: MechanicalSystem, what: str) -> None:
+    """A DynelasticaError naming ``what`` for a system with sharp boundaries: the routes that call
+    this integrate the phases at the Gauss points (Verlet, or a flow that never places a boundary),
+    and would hold a sharp boundary's internal node where it was at the start."""
+    if system.boundaries == "sharp":
+        raise DynelasticaError(
+            f'{what} integrates the phases at the Gauss points; dynamics.boundaries = "sharp" '
+            'is not supported there (use boundaries = "cells", or simulate() with ImplicitMidpoint)'
+        )
+
+
 class MechanicalTerm(diffrax.AbstractTerm):
     """The system as a diffrax term: ``vf`` is the first-order vector field (any diffrax ODE solver can
     integrate it); :class:`VelocityVerlet` uses the mechanical structure through ``system``."""

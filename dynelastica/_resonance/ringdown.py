@@ -27,7 +27,7 @@ import numpy as np
 
 from .._dynamics.initial import mode_state, transverse_modes
 from .._dynamics.simulate import MAX_STEPS, _integrate, initial_state, stable_step
-from .._dynamics.system import MechanicalSystem
+from .._dynamics.system import MechanicalSystem, require_cells
 from .._dynamics.verlet import VelocityVerlet
 from .._errors import DynelasticaError
 from .._jax import compiled
@@ -128,6 +128,7 @@ def ring_down_curve(
     mode: int = 1,
 ) -> ResonanceCurve:
     """Free vibrations from mode ``mode`` at each tip amplitude (nm); see the module docstring."""
+    require_cells(system, "ring_down_curve (vmapped Verlet runs)")
     amplitudes = np.asarray(amplitudes, dtype=float)
     if (
         amplitudes.ndim != 1
@@ -197,6 +198,8 @@ def ring_down_lanes(
             f"ring_down_lanes: {len(systems)} systems but {len(amplitudes)} amplitude lists"
         )
     check_devices(devices)
+    for system in systems:
+        require_cells(system, "ring_down_lanes (vmapped Verlet runs)")
     start = time.perf_counter()
     omegas = [float(transverse_modes(s.beam)[0][0]) for s in systems]
     saves = int(np.ceil(periods * SAMPLES_PER_PERIOD)) + 1

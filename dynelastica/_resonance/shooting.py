@@ -15,7 +15,7 @@ from jaxtyping import Array
 
 from .._beam.modal import modal_analysis
 from .._dynamics.initial import mode_state, relax_axial, transverse_modes
-from .._dynamics.system import MechanicalSystem, MechanicalTerm, State
+from .._dynamics.system import MechanicalSystem, MechanicalTerm, State, require_cells
 from .._dynamics.verlet import VelocityVerlet
 from .._errors import DynelasticaError
 from .._jax import compiled
@@ -209,6 +209,7 @@ def shooting_problem(
     """The shooting problem of ``system`` (see the module docstring). ``steps``: Verlet steps per half
     period (default: the stability step 1/ω_max, i.e. half the stability limit)."""
     beam = system.beam
+    require_cells(system, "shooting (Verlet on the relaxed energy)")
     if system.kinetics is not None:
         raise DynelasticaError(
             f"shooting needs a conservative law (harmonic or energetic); law "
