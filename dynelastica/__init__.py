@@ -94,6 +94,7 @@ _EXPORTS: dict[str, str] = {
     "stability_limit": "_dynamics.guards",
     "ENERGY_TOLERANCE": "_dynamics.guards",
     "mode_state": "_dynamics.initial",
+    "relax_axial": "_dynamics.initial",
     "static_equilibrium": "_dynamics.initial",
     "transverse_modes": "_dynamics.initial",
     "dynamic_beam": "_dynamics.build",

@@ -12,7 +12,7 @@ import pytest
 from helpers import single_mode_frequency_ratio
 
 import dynelastica as d
-from dynelastica._resonance.backbone import backbone
+from dynelastica._resonance.backbone import backbone, batched_orbits
 from dynelastica._resonance.branch import branch
 from dynelastica._resonance.reference import euler_bernoulli_frequency, rippling_amplitude
 from dynelastica._resonance.ringdown import ring_down_curve, ring_down_lanes
@@ -166,6 +166,8 @@ def test_the_gauss_point_routes_refuse_a_sharp_boundary_instead_of_freezing_it()
         lambda: ring_down_curve(system, [20.0]),
         lambda: ring_down_lanes([system], [[20.0]]),
         lambda: backbone(system, [20.0], progress=False),
+        lambda: batched_orbits(system, [20.0]),
+        lambda: branch(system, (5.0, 10.0), progress=False),
     ):
         with pytest.raises(d.DynelasticaError, match='boundaries = "sharp"'):
             call()
