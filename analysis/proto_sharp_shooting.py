@@ -18,7 +18,7 @@ differentiates the flow with jacfwd; a sharp-boundary system is refused there. H
   NaN; a vmapped finite-difference jvp inside optimistix's Newton was still compiling after 20 min.
 
 Usage: python analysis/proto_sharp_shooting.py [--elements 4] [--steps 100] [--amplitudes 10 15 18 19 20 21 22]
-       [--boundaries sharp] [--trace A] [--probe]
+       [--boundaries sharp] [--trace A] [--probe] [--modes]
 """
 
 from __future__ import annotations
@@ -203,6 +203,20 @@ def probe(elements, steps, boundaries, amplitude=10.0):
         print(f"rtol {rtol:g}, substep levels {levels}: " + " ".join(f"{v:.4e}" for v in row))
 
 
+def modes(elements, steps):
+    """The transverse modes as the implicit midpoint rule turns them at τ₀/steps: ω/ω₁, ωh, the
+    turn per step 2 arctan(ωh/2) and the steps per period."""
+    system = d.dynamic_beam(TUBE, "energetic", LENGTH, elements)
+    omega = np.asarray(d.transverse_modes(system.beam)[0])
+    ratio = omega / omega[0]
+    wh = ratio * np.pi / steps
+    turn = 2 * np.arctan(wh / 2)
+    print(f"{elements} elements, T1/{2 * steps}: transverse modes")
+    print(f"{'mode':>4} {'w/w1':>8} {'wh':>7} {'rad/step':>8} {'steps/period':>12}")
+    for k in range(ratio.size):
+        print(f"{k + 1:4d} {ratio[k]:8.1f} {wh[k]:7.3f} {turn[k]:8.3f} {2 * np.pi / turn[k]:12.1f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--elements", type=int, default=4)
@@ -212,10 +226,14 @@ def main() -> None:
     parser.add_argument("--rtol", type=float, default=1e-11)
     parser.add_argument("--trace", type=float, help="print the orbit nearest this amplitude step by step")
     parser.add_argument("--probe", action="store_true", help="only the smoothness probe")
+    parser.add_argument("--modes", action="store_true", help="only the transverse modes' turn per step")
     args = parser.parse_args()
     jax.config.update("jax_enable_x64", True)
     if args.probe:
         probe(args.elements, args.steps, args.boundaries)
+        return
+    if args.modes:
+        modes(args.elements, args.steps)
         return
     orbit = Orbit(args.elements, args.steps, args.boundaries, args.rtol)
     print(
