@@ -207,7 +207,9 @@ def shooting_problem(
     system: MechanicalSystem, modes: int | None = None, steps: int | None = None
 ) -> _Shooting:
     """The shooting problem of ``system`` (see the module docstring). ``steps``: Verlet steps per half
-    period (default: the stability step 1/ω_max, i.e. half the stability limit)."""
+    period (default: the stability step 1/ω_max, i.e. half the stability limit). A system with
+    sharp boundaries is refused: this flow never places one (docs/dynamics.md §1.1; a prototype
+    with the sharp step is analysis/proto_sharp_shooting.py)."""
     beam = system.beam
     require_cells(system, "shooting (Verlet on the relaxed energy)")
     if system.kinetics is not None:
