@@ -36,8 +36,9 @@ import dynelastica as d
 
 TUBE = d.Tube.from_preset("20-walled")
 LENGTH = 200.0
-#: forward-difference step on the O(1) unknowns: measured on 4 elements at 10 nm, the columns are
-#: flat to 1e-7 relative from 1e-7 to 1e-6 (round-off below, curvature above)
+#: forward-difference step on the O(1) unknowns: measured on 4 elements at 10 nm (``--probe`` and
+#: its debugging runs), a column agrees to ~1e-6 relative from δ = 1e-8 to 1e-6 (round-off below,
+#: curvature above)
 DELTA = 1e-7
 
 
