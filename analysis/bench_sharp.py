@@ -120,6 +120,36 @@ def ramp(meshes, slowdowns=(1,), representations=("cells", "sharp")) -> None:
             print(f"    {result.message[:160]}")
 
 
+def friction(durations, elements=12, representations=("cells", "sharp")) -> None:
+    """The frictional cantilever cycle of analysis/kinetics_study.py (its scene and steps) with each
+    representation: deviation from the static frictional loop, dissipation against its area."""
+    from kinetics_study import BENDING, audit, deviation, dissipation
+    from kinetics_study import run as cycle
+
+    print(
+        f"4. frictional cycle 0 → 40 → 0 nN (analysis/kinetics_study.py's scene), {elements} elements, implicit:"
+        " largest deviation from the static loop (deflection of its peak, rippled length of ℓ = 112 nm),"
+        " dissipation / static loop area (f_M − f_m) × max static rippled length, energy audit"
+    )
+    print(
+        f"{'duration':>9} {'boundaries':>10} {'status':>9} {'defl err':>9} {'ℓ err':>9} {'D/area':>7} {'audit':>8} {'wall s':>6}"
+    )
+    for duration, boundaries in itertools.product(durations, representations):
+        result, wall = cycle("frictional", duration, elements, 10, boundaries=boundaries)
+        if result.status.value != "complete":
+            print(f"{duration:9.3g} {boundaries:>10} {result.status.value:>9} {result.message[:120]}")
+            continue
+        area = float(BENDING.max_driving_force - BENDING.min_driving_force) * float(
+            np.max(result.static.rippled_length)
+        )
+        e = deviation(result)
+        print(
+            f"{duration:9.3g} {boundaries:>10} {result.status.value:>9} {e[0]:9.3e} {e[1]:9.3e} "
+            f"{dissipation(result) / area:7.4f} {audit(result):8.1e} {wall:6.1f}",
+            flush=True,
+        )
+
+
 def _mode_1(system):
     """``outputs`` for ``d.simulate``: the linear mode-1 coordinate a₁ = φ₁ᵀM(q − q_rest)/(φ₁ᵀMφ₁),
     in nm of tip deflection (the higher modes, mass-orthogonal to φ₁, drop out to first order)."""
@@ -193,7 +223,10 @@ def main() -> None:
         "--rtol", type=float, default=ImplicitMidpoint.rtol, help="the ring-down's Newton rtol"
     )
     parser.add_argument(
-        "--parts", nargs="+", choices=("cost", "ramp", "ring"), default=["cost", "ramp", "ring"]
+        "--parts", nargs="+", choices=("cost", "ramp", "ring", "friction"), default=["cost", "ramp", "ring"]
+    )
+    parser.add_argument(
+        "--friction-durations", type=float, nargs="+", default=[8e4, 3.2e5, 1.28e6], help="ps"
     )
     args = parser.parse_args()
     if "cost" in args.parts:
@@ -202,6 +235,8 @@ def main() -> None:
         ramp(args.ramp_elements, args.ramp_slowdowns)
     if "ring" in args.parts:
         ring_down(args.ring_elements or args.elements[:2], args.per_period, rtol=args.rtol)
+    if "friction" in args.parts:
+        friction(args.friction_durations, args.ramp_elements[0])
 
 
 if __name__ == "__main__":

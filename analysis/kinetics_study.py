@@ -50,6 +50,7 @@ dt = {dt}
 damping = 4.0e-3
 progress = false
 saves = 41
+boundaries = "{boundaries}"
 [path]
 force = [0.0, 40.0, 0.0]
 points = 20
@@ -60,12 +61,13 @@ points = 20
 MAX_DT = 64.0
 
 
-def run(law, duration, elements, steps_per_save, kinetics=""):
+def run(law, duration, elements, steps_per_save, kinetics="", boundaries="cells"):
     # at least ``steps_per_save`` steps between saves and dt ≤ MAX_DT; saves on step times (the
     # audit is exact there)
     per_save = max(steps_per_save, int(np.ceil(duration / 40 / MAX_DT)))
     dt = duration / 40 / per_save
-    scene = d.parse_scene(SCENE.format(law=law, duration=duration, elements=elements, dt=dt) + kinetics)
+    text = SCENE.format(law=law, duration=duration, elements=elements, dt=dt, boundaries=boundaries)
+    scene = d.parse_scene(text + kinetics)
     start = time.perf_counter()
     result = d.solve_scene(scene)
     return result, time.perf_counter() - start

@@ -92,13 +92,14 @@ def _write_time_series(f: h5py.File, result) -> h5py.Dataset:
             "dissipated by the phase boundaries (f·ṡ), included in dissipated",
             (time,),
         )
-    elif "boundary" in out:  # a sharp boundary (energetic law): its moves on and off the nodes
+    elif "boundary" in out:  # a sharp boundary: its moves on and off the nodes, and f Δs_b
         _dataset(
             energy,
             "phase_dissipated",
             out["phase_dissipated"],
             "aJ",
-            "released by the sharp boundary's moves on and off mesh nodes, included in dissipated",
+            "dissipated by the sharp boundary (f Δs_b at a frictional threshold) and released by its"
+            " moves on and off mesh nodes, included in dissipated",
             (time,),
         )
     return time

@@ -1,4 +1,4 @@
-"""The sharp phase boundary of the energetic law (dynelastica/_beam/sharp.py, _dynamics/implicit_sharp.py)."""
+"""The sharp phase boundary of the energetic and frictional laws (dynelastica/_beam/sharp.py, _dynamics/implicit_sharp.py)."""
 
 from __future__ import annotations
 
@@ -9,11 +9,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from test_kinetics_dynamics import SCENE, audit, deviation
 
 import dynelastica as d
 from dynelastica._beam import sharp
 from dynelastica._dynamics.implicit import ImplicitMidpoint
 from dynelastica._dynamics.initial import mode_state, transverse_modes
+from dynelastica._scene.run_dynamic import run_dynamic
 
 TUBE = d.Tube.from_preset("20-walled")
 
@@ -138,9 +140,41 @@ def test_sharp_ring_down_closes_its_energy_audit_and_annihilates_at_the_clamp():
     assert abs(out["phase_dissipated"][-1]) < 1e-12 * out["elastic"][0]
 
 
+def test_a_sharp_frictional_boundary_is_pinned_after_the_peak_and_books_what_it_dissipates():
+    """The frictional law's boundary by the step's return mapping (implicit_sharp.py ``solve``): at
+    rest (ξ held) until the driving force it leaves passes f_M or f_m, then moving at that threshold,
+    f_threshold Δs_b booked in phase_dissipated."""
+    text = SCENE.format(law="frictional", duration=4e4)
+    r = run_dynamic(d.parse_scene(text.replace("saves = 41", 'saves = 41\nboundaries = "sharp"')))
+    assert r.status == d.Status.COMPLETE
+    rippled = np.asarray(r.path["rippled_length"])
+    # unloading from the peak (path point 20) the boundary stays on its material point, exactly,
+    # until the driving force falls to f_m; it then retreats to the clamp, where it waits at X_MIN h
+    assert np.ptp(rippled[21:26]) == 0.0 and rippled[21] > 40.0
+    h = 150.0 / 6
+    assert np.all(np.diff(rippled[26:]) <= 0.0) and rippled[-1] <= 1.0001 * sharp.X_MIN * h
+    # measured (deflection of the peak, rippled length of ℓ): (0.048, 0.020), the cells on this
+    # mesh and rate (0.068, 0.049) (test_kinetics_dynamics.py); at 12 elements and 1.28e6 ps
+    # (0.0030, 0.0084) against (0.0081, 0.020): docs/benchmarks.md
+    deflection, length = deviation(r)
+    assert deflection < 0.06 and length < 0.025
+    out = r.trajectory.outputs
+    booked = np.asarray(out["phase_dissipated"])
+    assert np.all(np.diff(booked) >= 0.0)
+    bending = d.PhaseTransformingBending.from_tube(TUBE)
+    area = float(bending.max_driving_force - bending.min_driving_force) * float(
+        np.max(r.static.rippled_length)
+    )
+    # measured 0.987 of the static loop area here, 0.9998 at 12 elements and 1.28e6 ps; audit 7e-11
+    assert booked[-1] == pytest.approx(area, rel=0.02)
+    assert audit(r) < 1e-9
+
+
 def test_sharp_boundaries_are_refused_where_they_are_not_implemented():
-    with pytest.raises(d.DynelasticaError, match="energetic law only"):
-        d.dynamic_beam(TUBE, "frictional", 200.0, 4, boundaries="sharp")
+    with pytest.raises(d.DynelasticaError, match="energetic and frictional laws"):
+        d.dynamic_beam(TUBE, "viscous", 200.0, 4, boundaries="sharp", parameters={"eta": 1.0})
+    with pytest.raises(d.DynelasticaError, match="own threshold"):
+        d.dynamic_beam(TUBE, "frictional", 200.0, 4, boundaries="sharp", nucleation="well-destruction")
     with pytest.raises(d.DynelasticaError, match="must be"):
         d.dynamic_beam(TUBE, "energetic", 200.0, 4, boundaries="sharpest")
     system = sharp_system()

@@ -25,7 +25,8 @@ set of unknowns of the Newton iteration next to q1 (dynelastica/_dynamics/implic
 
 Scope of this first version (issue 13): one boundary, its rippled side towards s = 0 (a cantilever
 rippling from its clamp: the mode-1 ring-down, the tip and side loads of the default scenes); no
-Maxwell-plateau mixtures. The boundary always exists: at s = 0 it waits at ξ = X_MIN.
+Maxwell-plateau mixtures. The frictional law's boundary moves at its thresholds (``place``'s
+``force``, the step's return mapping in dynelastica/_dynamics/implicit_sharp.py). The boundary always exists: at s = 0 it waits at ξ = X_MIN.
 :func:`boundary_events` moves the boundary across nodes after a step, and books the energy of
 each such move.
 """
@@ -197,7 +198,7 @@ def sharp_energy(beam, q, boundary: SharpBoundary):
     return plain + jnp.where(boundary.on, own - smooth[jnp.minimum(k, beam.mesh.elements - 1)], 0.0)
 
 
-def between_steps(beam, q, boundary: SharpBoundary) -> SharpBoundary:
+def between_steps(beam, q, boundary: SharpBoundary, hold: bool = False) -> SharpBoundary:
     """The boundary of a state diffrax interpolated linearly between two steps (at its save times),
     at coordinates ``q``. Across a node crossing the two steps' elements differ by one, and
     ``element`` and ξ interpolated apart put the boundary anywhere in either element (measured,
@@ -207,8 +208,9 @@ def between_steps(beam, q, boundary: SharpBoundary) -> SharpBoundary:
     z is placed at its least energy at ``q`` (:func:`place`, from that ξ), as the step leaves z at
     its own q: the energetic law's boundary at the interpolated coordinates (the same run's audit:
     2.3e-5 of the largest energy, against 2.3e-4 with the internal node zeroed and 4.9e-4 with it
-    interpolated between the two elements). Within one element, and at a step's own time, the
-    boundary is kept as interpolated."""
+    interpolated between the two elements). With ``hold`` (a frictional boundary, which need not sit
+    at f = 0) ξ is kept as interpolated and only the internal node is placed. Within one element,
+    and at a step's own time, the boundary is kept as interpolated."""
     crossing = jnp.abs(boundary.element - jnp.round(boundary.element)) > 1e-9
     s = boundary.element + boundary.z[0]
     element = jnp.where(
@@ -217,7 +219,8 @@ def between_steps(beam, q, boundary: SharpBoundary) -> SharpBoundary:
 
     def placed(z):
         xi = jnp.clip(s - element, X_MIN, 1.0 - X_MIN)
-        return place(beam, element_dofs(beam, q, element.astype(int)), jnp.zeros(4).at[0].set(xi))[0]
+        dofs = element_dofs(beam, q, element.astype(int))
+        return place(beam, dofs, jnp.zeros(4).at[0].set(xi), hold=hold)[0]
 
     z = jax.lax.cond(crossing, placed, lambda z: z, boundary.z)
     return SharpBoundary(boundary.active, element, z)
@@ -245,11 +248,16 @@ def saddle_free_step(g, hess, free):
     return -scale * (vec @ ((vec.T @ (scale * g)) / lam)), g
 
 
-def place(beam, dofs, z0, hold=False):
+def place(beam, dofs, z0, hold=False, force=None):
     """The least energy of the split element over z at fixed nodes, ξ in [X_MIN, 1 − X_MIN] (held at
     a bound the energy pushes it against; held where it is, the internal node alone placed, with
-    ``hold``): (z, converged)."""
-    energy = lambda z: split_energy(beam, dofs, z)  # noqa: E731
+    ``hold``): (z, converged). With a driving ``force`` f (aJ/nm) the least of U + f x_b: where the
+    boundary moves at f (a frictional threshold), −∂U/∂s_b = f."""
+    h = beam.mesh.element_length
+    if force is None:  # the energetic law (no term at all: its numbers as before the frictional law)
+        energy = lambda z: split_energy(beam, dofs, z)  # noqa: E731
+    else:
+        energy = lambda z: split_energy(beam, dofs, z) + (h * force) * z[0]  # noqa: E731
     value_and_grad = jax.value_and_grad(energy)
     lo, hi = X_MIN, 1.0 - X_MIN
 
@@ -290,8 +298,10 @@ def place(beam, dofs, z0, hold=False):
     return z, done & jnp.all(jnp.isfinite(z))
 
 
-def boundary_events(beam, q, boundary: SharpBoundary):
+def boundary_events(beam, q, boundary: SharpBoundary, thresholds=(0.0, 0.0)):
     """The boundary after a step ends at ``q``: (new boundary, energy released U(q, old) − U(q, new)).
+    ``thresholds``: (f_m, f_M), aJ/nm, the driving forces at which it retreats and advances (0, 0 for
+    the energetic law).
 
     The step leaves z at its least energy at ``q`` (dynelastica/_dynamics/implicit_sharp.py), ξ in
     [X_MIN, 1 − X_MIN]. A boundary the step left on its element's far end passes into the next
@@ -329,8 +339,9 @@ def boundary_events(beam, q, boundary: SharpBoundary):
     def cross(z):
         dofs = element_dofs(beam, q, k1)
         z = place(beam, dofs, z, hold=True)[0]
-        pull = jax.grad(lambda z: split_energy(beam, dofs, z))(z)[0]
-        moves = jnp.where(up, pull < 0, pull > 0)
+        # the driving force −∂U/∂s_b in the next element beyond the threshold of the move
+        pull = jax.grad(lambda z: split_energy(beam, dofs, z))(z)[0] / beam.mesh.element_length
+        moves = jnp.where(up, -pull > thresholds[1], -pull < thresholds[0])
         new = SharpBoundary(boundary.active, jnp.where(moves, k1, k), jnp.where(moves, z, z1))
         return new.element, new.z, sharp_energy(beam, q, boundary) - sharp_energy(beam, q, new)
 

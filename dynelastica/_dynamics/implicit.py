@@ -38,7 +38,7 @@ from .._beam.sharp import SharpBoundary
 from .banded import BlockTridiagonal
 from .implicit_sharp import _SharpAttempt
 from .layout import NodalLayout
-from .newton import _Attempt, _newton
+from .newton import _Attempt
 from .system import AbstractMechanicalSolver, MechanicalSystem, State, system_of, traced_once
 
 
@@ -98,7 +98,7 @@ class ImplicitMidpoint(AbstractMechanicalSolver):
             rest=system.beam.rest(),
         )
         h_full = t1 - t0
-        q1, p1, phase, work, damped, ok, bad, count = _substeps(
+        q1, p1, phase, work, damped, moved, ok, bad, count = _substeps(
             step, y0.q, y0.p, y0.phase, v_before, t0, h_full
         )
         dq = q1 - y0.q
@@ -111,7 +111,7 @@ class ImplicitMidpoint(AbstractMechanicalSolver):
             work=y0.work + work,
             dissipated=y0.dissipated + damped,
             phase=phase1,
-            phase_dissipated=None if y0.phase is None else y0.phase_dissipated + released,
+            phase_dissipated=None if y0.phase is None else y0.phase_dissipated + released + moved,
         )
         result = diffrax.RESULTS.where(
             ok,
@@ -139,7 +139,8 @@ class _Step(eqx.Module):
     def attempt(self, q0, p0, phase0, v_before, t0, h):
         """One implicit-midpoint step of size h from (q0, p0) at the phase ``phase0`` (a phase state
         is held fixed through the mechanical step and updated after it; a sharp boundary's z is an
-        unknown of the step): (q1, p1, phase1, work, damping, converged, diverged, Newton iterations)."""
+        unknown of the step): (q1, p1, phase1, work, damping, the energy a sharp boundary's move
+        dissipated, converged, diverged, Newton iterations)."""
         t_mid, c = t0 + 0.5 * h, 2.0 / h + self.system.damping
         u0 = self.system.elastic_energy(q0, phase0)
         kind = _SharpAttempt if isinstance(phase0, SharpBoundary) else _Attempt
@@ -148,7 +149,7 @@ class _Step(eqx.Module):
         # by nearly π a step, so their part of Δ alternates in sign and Δ_{n−2} predicts it, where
         # q0 + h M⁻¹p0 multiplied it by ~ω h (measured, energetic law 22.5 nm, L = 150 nm, 200
         # steps/period: 8.9 → 4.7 Newton iterations/step and no failed step in 10 periods).
-        x1, res, count, converged, bad = _newton(attempt, attempt.start(q0 + h * v_before))
+        (x1, res, count, converged, bad), moved = attempt.solve(q0 + h * v_before)
         q1, phase1 = attempt.split(x1)
         dq = q1 - q0
         p_mid = self.layout.free(self.mass.matvec(self.layout.nodal(dq))) / h
@@ -158,6 +159,7 @@ class _Step(eqx.Module):
             phase1,
             res.external @ dq,  # F_ext(t_mid, q_mid) of the last line search
             self.system.damping * (p_mid @ dq),
+            moved,
             converged,
             bad,
             count,
@@ -166,7 +168,8 @@ class _Step(eqx.Module):
 
 def _substeps(step: _Step, q0, p0, phase0, v_before, t0, h_full):
     """The step of size h_full from (q0, p0, phase0), retried as substeps where Newton fails: (q1, p1,
-    phase1, work, damping, converged, diverged, Newton iterations of all attempts)."""
+    phase1, work, damping, boundary dissipation, converged, diverged, Newton iterations of all
+    attempts)."""
     # A step whose Newton iteration fails (or diverges) is retried as 4, then 16 substeps (one
     # compiled attempt, in loops; level 0 is the step itself). Why: with the energetic law Newton can cycle when a Gauss point sits at
     # an end of the Maxwell plateau, where w'' jumps (measured: the 24-element cantilever cycle,
@@ -179,8 +182,8 @@ def _substeps(step: _Step, q0, p0, phase0, v_before, t0, h_full):
         h = h_full / n
 
         def sub(i, state):
-            q, p, phase, vb, work, damped, ok, bad, count = state
-            q1, p1, phase1, dw, dd, c1, b1, n1 = step.attempt(q, p, phase, vb, t0 + i * h, h)
+            q, p, phase, vb, work, damped, moved, ok, bad, count = state
+            q1, p1, phase1, dw, dd, dm, c1, b1, n1 = step.attempt(q, p, phase, vb, t0 + i * h, h)
             good = c1 & ~b1 & ok
             return (
                 jnp.where(good, q1, q),
@@ -189,12 +192,13 @@ def _substeps(step: _Step, q0, p0, phase0, v_before, t0, h_full):
                 jnp.where(good, (q1 - q) / h, vb),
                 work + jnp.where(good, dw, 0.0),
                 damped + jnp.where(good, dd, 0.0),
+                moved + jnp.where(good, dm, 0.0),
                 good,
                 bad | b1,
                 count + n1,
             )
 
-        start = (q0, p0, phase0, v_before, zero, zero, jnp.array(True), jnp.array(False), carry[-1])
+        start = (q0, p0, phase0, v_before, zero, zero, zero, jnp.array(True), jnp.array(False), carry[-1])
         out = jax.lax.fori_loop(0, n, sub, start)
         return (k + 1, *out)
 
@@ -203,6 +207,6 @@ def _substeps(step: _Step, q0, p0, phase0, v_before, t0, h_full):
         return (k <= step.solver.substep_levels) & ~ok
 
     false = jnp.array(False)
-    init = (jnp.array(0), q0, p0, phase0, v_before, zero, zero, false, false, jnp.array(0))
-    _, q1, p1, phase1, _, work, damped, ok, bad, count = jax.lax.while_loop(again, level, init)
-    return q1, p1, phase1, work, damped, ok, bad, count
+    init = (jnp.array(0), q0, p0, phase0, v_before, zero, zero, zero, false, false, jnp.array(0))
+    _, q1, p1, phase1, _, work, damped, moved, ok, bad, count = jax.lax.while_loop(again, level, init)
+    return q1, p1, phase1, work, damped, moved, ok, bad, count

@@ -45,7 +45,7 @@ from .._beam.sharp import (
     split_energy,
 )
 from .banded import FACTORISATIONS
-from .newton import _Attempt, _Residual
+from .newton import _Attempt, _newton, _Residual
 
 
 class _SharpResidual(_Residual):
@@ -89,7 +89,14 @@ def _clip(z):
 
 
 class _SharpAttempt(_Attempt):
-    """One attempt with the unknown x1 = (q1, z1)."""
+    """One attempt with the unknown x1 = (q1, z1).
+
+    The boundary's law picks the equation of ξ: f = −∂U/∂s_b = ``target`` (the energetic law's 0, or
+    a frictional threshold f_m or f_M while it moves), or ξ1 = ξ0 (``pinned``: a frictional boundary
+    at rest). :meth:`solve` chooses between them (a return mapping)."""
+
+    target: Array = 0.0  # aJ/nm: the driving force at which the boundary moves in this attempt
+    pinned: Array = False  # ξ held at ξ0 (the internal node still free)
 
     def _energy(self, q, z):
         b = self.phase0
@@ -101,10 +108,46 @@ class _SharpAttempt(_Attempt):
 
     def _placed(self, q1, guess):
         """z1 at the least energy at q1 from ``guess`` (at a bound its element's end pushes ξ
-        against, ξ held there and the internal node at its least energy)."""
+        against, ξ held there and the internal node at its least energy; with a ``target`` force,
+        the least of U + f x_b; a pinned ξ stays at ξ0)."""
         beam, b = self.step.system.beam, self.phase0
-        z1, _ = place(beam, element_dofs(beam, q1, b.index), _clip(guess))
+        dofs = element_dofs(beam, q1, b.index)
+        if self.step.system.kinetics is None:  # the energetic law: f = 0, ξ free
+            z1, _ = place(beam, dofs, _clip(guess))
+        else:
+            guess = jnp.where(self.pinned, guess.at[0].set(b.z[0]), guess)
+            z1, _ = place(beam, dofs, _clip(guess), hold=self.pinned, force=self.target)
         return jnp.where(b.on, z1, b.z)
+
+    def dissipation(self, x1):
+        """The energy the boundary's move dissipated, f (ξ1 − ξ0) h, aJ (0 at f = 0 or pinned)."""
+        h = self.step.system.beam.mesh.element_length
+        return jnp.where(self.pinned, 0.0, self.target * h * (x1[1][0] - self.phase0.z[0]))
+
+    def solve(self, predictor):
+        """Newton's iteration (:func:`_newton`'s outputs) and the energy the boundary's move
+        dissipated (aJ). A frictional boundary by a return mapping: the step with the boundary at
+        rest, and where the driving force that leaves at the boundary is past a threshold, the step
+        again (from there) with the boundary moving at that threshold."""
+        kinetics = self.step.system.kinetics
+        if kinetics is None:  # the energetic law: f = 0, ξ free
+            return _newton(self, self.start(predictor)), jnp.zeros(())
+        beam, b = self.step.system.beam, self.phase0
+        f_m, f_M = kinetics.law.static_driving_forces(beam.bending)
+        rest = eqx.tree_at(lambda a: a.pinned, self, jnp.array(True))
+        out = _newton(rest, rest.start(predictor))
+        dofs = element_dofs(beam, out[0][0], b.index)
+        force = -jax.grad(lambda z: split_energy(beam, dofs, z))(out[0][1])[0] / beam.mesh.element_length
+        advance = force > f_M
+        moving = eqx.tree_at(
+            lambda a: (a.pinned, a.target), self, (jnp.array(False), jnp.where(advance, f_M, f_m))
+        )
+
+        def move():
+            x1, res, count, converged, bad = _newton(moving, out[0])
+            return (x1, res, count + out[2], converged, bad), moving.dissipation(x1)
+
+        return jax.lax.cond(b.on & (advance | (force < f_m)), move, lambda: (out, jnp.zeros(())))
 
     def split(self, x):
         b = self.phase0
@@ -148,6 +191,14 @@ class _SharpAttempt(_Attempt):
         gradient = jax.grad(self._energy, (0, 1))
         (grad_q, _), (k_dq, kz_dq) = jax.jvp(gradient, (q_mid, 0.5 * (z0 + z1)), (dq, jnp.zeros_like(z1)))
         u1, (grad_q1, rz) = jax.value_and_grad(self._energy, (0, 1))(q1, z1)
+        # a boundary moving at a driving force f dissipates f Δs_b: U1 + D in the energy balance, and
+        # R_z = ∂(U1 + D)/∂z1 (ξ: f = −∂U/∂s_b); 0 for the energetic law and a pinned boundary
+        length = system.beam.mesh.element_length
+        thresholds = system.kinetics is not None  # (trace time: the energetic law's graph unchanged)
+        if thresholds:
+            pull = jnp.where(self.pinned, 0.0, self.target * length)
+            rz = rz.at[0].add(pull)
+            u1 = u1 + pull * (z1[0] - z0[0])
         m_dq = layout.free(mass.matvec(layout.nodal(dq)))
         norm2 = m_dq @ dq
         positive = norm2 > 0
@@ -157,9 +208,10 @@ class _SharpAttempt(_Attempt):
         dg_z = (rz - 0.5 * kz_dq) * inverse_norm2
         internal = -grad_q
         free = _held(z1, rz)
+        if thresholds:
+            free = free.at[0].multiply(jnp.where(self.pinned, 0.0, 1.0))
         rz = jnp.where(on, rz * free, 0.0)
         fields = self._momentum_residual(q1, internal, g, m_dq, dg)
-        length = system.beam.mesh.element_length
         fields["merit"] = fields["merit"] + 0.5 * jnp.sum((rz / length) ** 2)
         fields["floor"] = fields["floor"] * (fields["r"].size + 4) / fields["r"].size
         return _SharpResidual(**fields, rz=rz, free=free, w=jnp.where(on, dg_z * free, 0.0))

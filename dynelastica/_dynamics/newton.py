@@ -82,6 +82,11 @@ class _Attempt(eqx.Module):
             jacobian = jacobian + (-0.5 * h) * layout.load_jacobian(system, self.t_mid, q_mid, res.external)
         return FACTORISATIONS[self.step.solver.linear_solver](layout.constrain(jacobian))
 
+    def solve(self, predictor):
+        """Newton's iteration from ``predictor`` (:func:`_newton`'s outputs) and the energy a phase
+        boundary's move dissipated in it, aJ (0 here: a phase state is updated after the step)."""
+        return _newton(self, self.start(predictor)), jnp.zeros(())
+
     # the unknown x of the Newton iteration: here q1 (free DOFs); _SharpAttempt adds z1
     def start(self, predictor):
         return predictor

@@ -26,6 +26,8 @@ import jax.numpy as jnp
 from diffrax._term import WrapTerm  # not re-exported; needed to unwrap our own term
 from jaxtyping import Array, Float
 
+from kinetics import AbstractRateIndependentLaw, LawNucleation
+
 from .._beam.beam import Beam
 from .._beam.phase import PhaseKinetics, update_phase
 from .._beam.sharp import SharpBoundary, boundary_events, initial_boundary
@@ -66,8 +68,8 @@ class MechanicalSystem(eqx.Module):
             of the block-tridiagonal M) solves instead.
         kinetics: the phase kinetics (law + nucleation) of a law with a phase state, else None.
         boundaries: ``"cells"`` (default: the phases at the Gauss points) or ``"sharp"`` (the
-            energetic law only: a boundary inside an element is held by splitting that element,
-            dynelastica/_beam/sharp.py; the implicit solver only; a first version, issue 13).
+            energetic and frictional laws: a boundary inside an element is held by splitting that
+            element, dynelastica/_beam/sharp.py; the implicit solver only; a first version, issue 13).
     """
 
     beam: Beam
@@ -90,13 +92,8 @@ class MechanicalSystem(eqx.Module):
             raise DynelasticaError("a phase state needs the (unrelaxed) phase-transforming bending law")
         if boundaries not in ("cells", "sharp"):
             raise DynelasticaError(f'dynamics.boundaries must be "cells" or "sharp"; got {boundaries!r}')
-        if boundaries == "sharp" and not (
-            kinetics is None and beam.relaxed and isinstance(beam.bending, PhaseTransformingBending)
-        ):
-            raise DynelasticaError(
-                'dynamics.boundaries = "sharp" is implemented for the energetic law only (the relaxed '
-                "phase-transforming beam, no phase state); the other laws keep the cells"
-            )
+        if boundaries == "sharp":
+            _check_sharp(beam, kinetics)
         self.boundaries = boundaries
         self.beam = beam
         self.loads = tuple(loads)
@@ -126,10 +123,17 @@ class MechanicalSystem(eqx.Module):
         """(new phase, energy released aJ) after a step of ``dt`` ps at coordinates ``q``; the phase
         unchanged and 0 without a phase state."""
         if isinstance(phase, SharpBoundary):
-            return boundary_events(self.beam, q, phase)
+            return boundary_events(self.beam, q, phase, self.boundary_thresholds())
         if self.kinetics is None or phase is None:
             return phase, jnp.zeros(())
         return update_phase(self.beam, self.kinetics, self.beam.strains(q)[1], phase, dt)
+
+    def boundary_thresholds(self):
+        """(f_m, f_M), aJ/nm: the driving forces at which a sharp boundary retreats and advances
+        (the law's quasi-static ones; 0, 0 for the energetic law)."""
+        if self.kinetics is None:
+            return jnp.zeros(()), jnp.zeros(())
+        return self.kinetics.law.static_driving_forces(self.beam.bending)
 
     def initial_phase(self, q):
         """The phase of a start at ``q`` from smooth material: only where the smooth well is destroyed
@@ -182,6 +186,28 @@ def _initial_phase(beam, kinetics, q):
 @compiled
 def _initial_boundary(beam, q):
     return initial_boundary(beam, q)
+
+
+def _check_sharp(beam, kinetics) -> None:
+    """A DynelasticaError unless a sharp boundary is implemented for this beam and law: the
+    energetic law (the relaxed phase-transforming beam) and the rate-independent frictional law
+    with its own nucleation thresholds."""
+    if not isinstance(beam.bending, PhaseTransformingBending):
+        raise DynelasticaError('dynamics.boundaries = "sharp" needs a phase-transforming bending law')
+    if kinetics is None:
+        if beam.relaxed:
+            return
+        raise DynelasticaError('dynamics.boundaries = "sharp" needs the relaxed beam for the energetic law')
+    if not isinstance(kinetics.law, AbstractRateIndependentLaw):
+        raise DynelasticaError(
+            'dynamics.boundaries = "sharp" is implemented for the energetic and frictional laws (rate '
+            f"independent); {type(kinetics.law).__name__} keeps the cells"
+        )
+    if not isinstance(kinetics.nucleation, LawNucleation):
+        raise DynelasticaError(
+            'dynamics.boundaries = "sharp" nucleates at the clamp at the law\'s own threshold; '
+            f"nucleation = {type(kinetics.nucleation).__name__} needs the cells"
+        )
 
 
 def require_cells(system: MechanicalSystem, what: str) -> None:

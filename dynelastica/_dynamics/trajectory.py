@@ -72,7 +72,8 @@ def standard_outputs(system: MechanicalSystem, t, y: State) -> dict[str, Array]:
 def save_at(system, ts, extra, **kwargs) -> diffrax.SaveAt:
     def save(t, y, args):
         if isinstance(y.phase, SharpBoundary):  # y may be interpolated between two steps
-            y = eqx.tree_at(lambda y: y.phase, y, between_steps(system.beam, y.q, y.phase))
+            placed = between_steps(system.beam, y.q, y.phase, hold=system.kinetics is not None)
+            y = eqx.tree_at(lambda y: y.phase, y, placed)
         out = standard_outputs(system, t, y)
         if extra is not None:
             out.update(extra(system, t, y))
