@@ -34,20 +34,41 @@ def reference_deflection(law: str, force: float, boundary: float) -> float:
     return solve_ivp(rhs(False), (boundary, ELL), u, rtol=1e-12, atol=1e-14, method="DOP853").y[0, -1]
 
 
+def _rippled_arc(force: float, end: float | None = None, arc: float | None = None) -> float:
+    """Integrate (sin θ, arc length) of the tube rippled from the clamp under |F| = ``force``
+    (y'' form (14): sin θ' = κ_H(M), s' = 1/cos θ): the arc length up to abscissa ``end``, or the
+    abscissa where the arc length reaches ``arc``."""
+    ref = ReferenceLaw("20-walled")
+
+    def rhs(x, u):
+        return [ref.kappa_H((ELL - x) * force), 1 / np.sqrt(1 - u[0] ** 2)]
+
+    if end is not None:
+        return solve_ivp(rhs, (0, end), [0.0, 0.0], rtol=1e-12, atol=1e-14).y[1, -1]
+    reached = lambda x, u: u[1] - arc  # noqa: E731
+    reached.terminal = True
+    sol = solve_ivp(rhs, (0, ELL), [0.0, 0.0], rtol=1e-12, atol=1e-14, events=reached)
+    return float(sol.t_events[0][0]) if sol.t_events[0].size else ELL
+
+
 def reference_boundary(law: str, forces: np.ndarray) -> np.ndarray:
-    """Rippled region [0, s] along a force history, from the per-point hysteron (docs/model.md §4)."""
+    """Boundary abscissa s of the rippled region [0, s] along a force history, from the per-point
+    hysteron (docs/model.md §4): a boundary at rest stays on its material point, the one with the
+    same rippled arc length from the clamp (as the tube unbends, at a larger abscissa)."""
     retreat, advance = ReferenceLaw("20-walled").thresholds(law)
-    s, out, prev = 0.0, [], 0.0
+    s, arc, out, prev = 0.0, 0.0, [], 0.0
     for force in forces:
         if force * prev < 0:
-            s = 0.0
+            s = arc = 0.0
         f = abs(force)
         if f > 0:
+            s = _rippled_arc(f, arc=arc) if arc > 0 else 0.0
             s = max(s, ELL - advance / f)  # points with |M| > M_advance ripple
             s = min(s, ELL - retreat / f)  # points with |M| < M_retreat revert
         else:
             s = 0.0
         s = min(max(s, 0.0), ELL)
+        arc = _rippled_arc(f, end=s) if s > 0 else 0.0
         out.append(s)
         prev = force
     return np.array(out)
@@ -98,6 +119,10 @@ def test_frictional_loop_closes_and_shows_hysteresis():
     ref = ReferenceLaw("20-walled")
     assert float(sol.extras["boundary_abscissa"][n]) == pytest.approx(ELL - ref.M_M / 40.0, rel=1e-13)
     assert float(sol.extras["boundary_abscissa"][n + 20]) == pytest.approx(ELL - ref.M_m / 20.0, rel=1e-13)
+    # just after the peak the boundary rests on its material point: the same rippled tube, at a
+    # larger abscissa as the tube unbends (holding the abscissa lost 0.24 nm of it here)
+    assert float(sol.rippled_length[n + 1]) == pytest.approx(float(sol.rippled_length[n]), abs=1e-9)
+    assert float(sol.extras["boundary_abscissa"][n + 1]) > float(sol.extras["boundary_abscissa"][n]) + 0.1
 
 
 @pytest.mark.parametrize("law", ["energetic", "harmonic"])

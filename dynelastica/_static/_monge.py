@@ -6,8 +6,9 @@ curvature has a closed form through the complementary energy w*(M) = ∫κ dM of
     sin θ(x) = ∫₀ˣ κ(M(ξ)) dξ = [w*(M(a)) − w*(M(b))]/F   on a single-phase piece [a, b] ⊂ [0, x].
 
 The rippled region is always an interval [0, s] from the clamp (M decreases along x, and the
-hysteron of every point is monotone in its input), so one number, the boundary abscissa s, is the
-whole phase state. Deflections y(x) = ∫ tan θ need a quadrature: Gauss–Legendre on each phase
+hysteron of every point is monotone in its input), so one number is the whole phase state: the
+rippled arc length, the material interval of tube that is rippled; the boundary abscissa s follows
+from it and the load (:func:`boundary_update`). Deflections y(x) = ∫ tan θ need a quadrature: Gauss–Legendre on each phase
 piece (the integrand is analytic on each piece; its derivative jumps at s).
 """
 
@@ -77,12 +78,32 @@ def rippled_arclength(material, load_at, force_magnitude, boundary):
     return _gl_integral(secant, 0.0, s)
 
 
-def boundary_update(material: QuasiStaticMaterial, load_at, force_magnitude, boundary_old):
-    """Quasi-static phase update at one path point (docs/model.md §4).
+def abscissa_of_arclength(material: QuasiStaticMaterial, load_at, force_magnitude, arclength):
+    """The abscissa x ∈ [0, ℓ] up to which the rippled region [0, x] holds ``arclength`` nm of tube
+    under |F| (Newton, optimistix): where a boundary at rest on its material point is now. The
+    slope on [0, x] is the rippled branch's whatever lies beyond x, so the arc length grows with x
+    at the rate 1/cos θ(x) ≥ 1, and x ≤ ``arclength``."""
+    target = jnp.minimum(arclength, rippled_arclength(material, load_at, force_magnitude, load_at))
+
+    def residual(x, args):
+        x = jnp.clip(x, 0.0, load_at)
+        return rippled_arclength(material, load_at, force_magnitude, x) - target
+
+    solver = optx.Newton(rtol=1e-13, atol=1e-12)
+    sol = optx.root_find(residual, solver, jnp.minimum(target, load_at), max_steps=32, throw=False)
+    return jnp.where(target > 0, jnp.clip(sol.value, 0.0, load_at), 0.0)
+
+
+def boundary_update(material: QuasiStaticMaterial, load_at, force_magnitude, arclength_old):
+    """Quasi-static phase update at one path point (docs/model.md §4): the boundary's abscissa.
 
     Smooth material ripples where |M| > M_advance (x < ℓ − M_advance/|F|); rippled material reverts
-    where |M| < M_retreat (x > ℓ − M_retreat/|F|); between the two the boundary stays put. With
-    M_advance = M_retreat = M_0 this is the energetic law, with +inf the harmonic one.
+    where |M| < M_retreat (x > ℓ − M_retreat/|F|); between the two the boundary stays on its
+    material point, ``arclength_old`` nm of tube from the clamp (at the abscissa that now holds that
+    much rippled tube). With M_advance = M_retreat = M_0 this is the energetic law, with +inf the
+    harmonic one. Holding the abscissa instead (the first version) let a frictional boundary at rest
+    run back along the tube as it unbent: 0.95 nm of the 42.97 nm rippled at 40 nN on the 20-walled
+    cantilever's unloading, ℓ = 112 nm (docs/benchmarks.md, "the frictional law's sharp boundary").
     """
     f, nonzero = _safe_force(force_magnitude)
 
@@ -93,11 +114,12 @@ def boundary_update(material: QuasiStaticMaterial, load_at, force_magnitude, bou
         return jnp.where(nonzero & finite, jnp.clip(x, 0.0, load_at), 0.0)
 
     advance, retreat = reach(material.advance_moment), reach(material.retreat_moment)
-    return jnp.clip(boundary_old, advance, retreat)
+    at_rest = abscissa_of_arclength(material, load_at, f, arclength_old)
+    return jnp.clip(jnp.where(nonzero, at_rest, 0.0), advance, retreat)
 
 
-def force_for_deflection(material, load_at, target, boundary_old, guess):
-    """|F| such that y(ℓ) = ``target`` ≥ 0 given the previous boundary (Newton, optimistix).
+def force_for_deflection(material, load_at, target, arclength_old, guess):
+    """|F| such that y(ℓ) = ``target`` ≥ 0 given the previous rippled arc length (Newton, optimistix).
 
     y(ℓ) increases strictly with |F| (more force: more curvature and more rippling), so the root
     is unique; it is piecewise smooth (kinks where the boundary starts or stops moving), and Newton
@@ -106,7 +128,7 @@ def force_for_deflection(material, load_at, target, boundary_old, guess):
 
     def residual(force, args):
         force = jnp.abs(force)
-        boundary = boundary_update(material, load_at, force, boundary_old)
+        boundary = boundary_update(material, load_at, force, arclength_old)
         return deflection(material, load_at, force, boundary, load_at) - target
 
     solver = optx.Newton(rtol=1e-13, atol=1e-12 * jnp.maximum(target, 1e-3))
@@ -124,22 +146,23 @@ def solve_path(material: QuasiStaticMaterial, load_at, control: str, values):
     stiffness_guess = 3.0 * bending.branch_moment(1.0) / load_at**3  # 3B/ℓ³, nN/nm
 
     def step(carry, value):
-        boundary_old, previous_value, previous_force = carry
+        # the phase state: the rippled arc length [0, S] from the clamp (a material interval)
+        arclength_old, previous_value, previous_force = carry
         sign_flip = value * previous_value < 0
-        boundary_old = jnp.where(sign_flip, 0.0, boundary_old)
+        arclength_old = jnp.where(sign_flip, 0.0, arclength_old)
         if control == "force":
             magnitude, converged = jnp.abs(value), jnp.array(True)
         else:
             guess = jnp.where(previous_force > 0, previous_force, stiffness_guess * jnp.abs(value))
             magnitude, converged = force_for_deflection(
-                material, load_at, jnp.abs(value), boundary_old, guess
+                material, load_at, jnp.abs(value), arclength_old, guess
             )
-        boundary = boundary_update(material, load_at, magnitude, boundary_old)
+        boundary = boundary_update(material, load_at, magnitude, arclength_old)
         y = deflection(material, load_at, magnitude, boundary, load_at)
         rip = rippled_arclength(material, load_at, magnitude, boundary)
         sign = jnp.where(value < 0, -1.0, 1.0)
         out = (sign * magnitude, sign * y, boundary, rip, converged)
-        return (boundary, value, magnitude), out
+        return (rip, value, magnitude), out
 
     init = (jnp.zeros(()), jnp.zeros(()), jnp.zeros(()))
     _, out = jax.lax.scan(step, init, jnp.asarray(values, dtype=float))
