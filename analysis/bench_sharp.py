@@ -18,9 +18,14 @@ dynelastica/_dynamics/implicit_sharp.py). Printed, each part measured in this ru
    φ₁ᵀM(q − q_rest)/(φ₁ᵀMφ₁) (the higher modes drop out of it), the energy the sharp boundary's moves booked
    (a fraction of U₀), its nucleations (saves where the rippled length rises past 1e-3 h), and the
    energy audit.
+4. The frictional cantilever cycle of analysis/kinetics_study.py (its scene and steps, on the first
+   of ``--ramp-elements``, at each of ``--friction-durations``), cells and sharp: the largest
+   deviation from the static frictional loop (deflection of its peak, rippled length of ℓ), the
+   boundary dissipation over the static loop area, the energy audit and the wall time.
 
 Usage: python analysis/bench_sharp.py [--elements 4 8 16] [--steps 200] [--ramp-elements 12 24]
-       [--per-period 400] [--ring-elements 4 8 16 32] [--rtol 1e-10] [--parts cost ramp ring]
+       [--per-period 400] [--ring-elements 4 8 16 32] [--rtol 1e-10] [--parts cost ramp ring friction]
+       [--friction-durations 8e4 3.2e5 1.28e6]
 """
 
 from __future__ import annotations
