@@ -78,29 +78,37 @@ def rippled_arclength(material, load_at, force_magnitude, boundary):
     return _gl_integral(secant, 0.0, s)
 
 
-def abscissa_of_arclength(material: QuasiStaticMaterial, load_at, force_magnitude, arclength):
+#: Newton iterations of :func:`abscissa_of_arclength` from the previous path point's abscissa
+ARC_NEWTON = 5
+
+
+def abscissa_of_arclength(material: QuasiStaticMaterial, load_at, force_magnitude, arclength, guess=None):
     """The abscissa x ∈ [0, ℓ] up to which the rippled region [0, x] holds ``arclength`` nm of tube
-    under |F| (Newton, optimistix): where a boundary at rest on its material point is now. The
-    slope on [0, x] is the rippled branch's whatever lies beyond x, so the arc length grows with x
-    at the rate 1/cos θ(x) ≥ 1, and x ≤ ``arclength``."""
+    under |F|: where a boundary at rest on its material point is now. The slope on [0, x] is the
+    rippled branch's whatever lies beyond x, so the arc length A(x) grows at the rate
+    A'(x) = 1/cos θ(x) ≥ 1 and x ≤ ``arclength``. Newton with that exact derivative, ARC_NEWTON
+    iterations unrolled from ``guess`` (the previous path point's abscissa, a fraction of a nm
+    off; default ``arclength``). Written out because optimistix's root_find there, nested in the
+    deflection control's Newton, made a 200-point deflection-controlled frictional curve 45–57 ms
+    (loaded machine; the target is 20 ms)."""
     target = jnp.minimum(arclength, rippled_arclength(material, load_at, force_magnitude, load_at))
+    x = jnp.minimum(target, load_at) if guess is None else jnp.clip(guess, 0.0, jnp.minimum(target, load_at))
+    for _ in range(ARC_NEWTON):
+        sine = sine_slope(material, load_at, force_magnitude, x, x)
+        cosine = jnp.sqrt(jnp.maximum(1.0 - sine**2, 1e-30))
+        x = jnp.clip(
+            x - (rippled_arclength(material, load_at, force_magnitude, x) - target) * cosine, 0.0, load_at
+        )
+    return jnp.where(target > 0, x, 0.0)
 
-    def residual(x, args):
-        x = jnp.clip(x, 0.0, load_at)
-        return rippled_arclength(material, load_at, force_magnitude, x) - target
 
-    solver = optx.Newton(rtol=1e-13, atol=1e-12)
-    sol = optx.root_find(residual, solver, jnp.minimum(target, load_at), max_steps=32, throw=False)
-    return jnp.where(target > 0, jnp.clip(sol.value, 0.0, load_at), 0.0)
-
-
-def boundary_update(material: QuasiStaticMaterial, load_at, force_magnitude, arclength_old):
+def boundary_update(material: QuasiStaticMaterial, load_at, force_magnitude, arclength_old, guess=None):
     """Quasi-static phase update at one path point (docs/model.md §4): the boundary's abscissa.
 
     Smooth material ripples where |M| > M_advance (x < ℓ − M_advance/|F|); rippled material reverts
     where |M| < M_retreat (x > ℓ − M_retreat/|F|); between the two the boundary stays on its
     material point, ``arclength_old`` nm of tube from the clamp (at the abscissa that now holds that
-    much rippled tube). With M_advance = M_retreat = M_0 this is the energetic law, with +inf the
+    much rippled tube; ``guess``: a start for that abscissa). With M_advance = M_retreat = M_0 this is the energetic law, with +inf the
     harmonic one. Holding the abscissa instead (the first version) let a frictional boundary at rest
     run back along the tube as it unbent: 0.95 nm of the 42.97 nm rippled at 40 nN on the 20-walled
     cantilever's unloading, ℓ = 112 nm (docs/benchmarks.md, "the frictional law's sharp boundary").
@@ -114,11 +122,17 @@ def boundary_update(material: QuasiStaticMaterial, load_at, force_magnitude, arc
         return jnp.where(nonzero & finite, jnp.clip(x, 0.0, load_at), 0.0)
 
     advance, retreat = reach(material.advance_moment), reach(material.retreat_moment)
-    at_rest = abscissa_of_arclength(material, load_at, f, arclength_old)
+    # where the thresholds coincide (energetic, harmonic) the clip decides alone: no Newton there
+    # (measured, a 200-point deflection-controlled energetic curve: 54 ms with it, on a loaded machine)
+    at_rest = jax.lax.cond(
+        advance < retreat,
+        lambda: abscissa_of_arclength(material, load_at, f, arclength_old, guess),
+        lambda: advance,
+    )
     return jnp.clip(jnp.where(nonzero, at_rest, 0.0), advance, retreat)
 
 
-def force_for_deflection(material, load_at, target, arclength_old, guess):
+def force_for_deflection(material, load_at, target, arclength_old, guess, boundary_old=None):
     """|F| such that y(ℓ) = ``target`` ≥ 0 given the previous rippled arc length (Newton, optimistix).
 
     y(ℓ) increases strictly with |F| (more force: more curvature and more rippling), so the root
@@ -128,7 +142,7 @@ def force_for_deflection(material, load_at, target, arclength_old, guess):
 
     def residual(force, args):
         force = jnp.abs(force)
-        boundary = boundary_update(material, load_at, force, arclength_old)
+        boundary = boundary_update(material, load_at, force, arclength_old, boundary_old)
         return deflection(material, load_at, force, boundary, load_at) - target
 
     solver = optx.Newton(rtol=1e-13, atol=1e-12 * jnp.maximum(target, 1e-3))
@@ -147,24 +161,25 @@ def solve_path(material: QuasiStaticMaterial, load_at, control: str, values):
 
     def step(carry, value):
         # the phase state: the rippled arc length [0, S] from the clamp (a material interval)
-        arclength_old, previous_value, previous_force = carry
+        arclength_old, boundary_old, previous_value, previous_force = carry
         sign_flip = value * previous_value < 0
         arclength_old = jnp.where(sign_flip, 0.0, arclength_old)
+        boundary_old = jnp.where(sign_flip, 0.0, boundary_old)
         if control == "force":
             magnitude, converged = jnp.abs(value), jnp.array(True)
         else:
             guess = jnp.where(previous_force > 0, previous_force, stiffness_guess * jnp.abs(value))
             magnitude, converged = force_for_deflection(
-                material, load_at, jnp.abs(value), arclength_old, guess
+                material, load_at, jnp.abs(value), arclength_old, guess, boundary_old
             )
-        boundary = boundary_update(material, load_at, magnitude, arclength_old)
+        boundary = boundary_update(material, load_at, magnitude, arclength_old, boundary_old)
         y = deflection(material, load_at, magnitude, boundary, load_at)
         rip = rippled_arclength(material, load_at, magnitude, boundary)
         sign = jnp.where(value < 0, -1.0, 1.0)
         out = (sign * magnitude, sign * y, boundary, rip, converged)
-        return (rip, value, magnitude), out
+        return (rip, boundary, value, magnitude), out
 
-    init = (jnp.zeros(()), jnp.zeros(()), jnp.zeros(()))
+    init = (jnp.zeros(()), jnp.zeros(()), jnp.zeros(()), jnp.zeros(()))
     _, out = jax.lax.scan(step, init, jnp.asarray(values, dtype=float))
     return out
 
