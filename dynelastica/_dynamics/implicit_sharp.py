@@ -128,26 +128,36 @@ class _SharpAttempt(_Attempt):
         """Newton's iteration (:func:`_newton`'s outputs) and the energy the boundary's move
         dissipated (aJ). A frictional boundary by a return mapping: the step with the boundary at
         rest, and where the driving force that leaves at the boundary is past a threshold, the step
-        again (from there) with the boundary moving at that threshold."""
+        again (from there) with the boundary moving at that threshold. Both passes run one copy of
+        the Newton iteration in a loop (measured: two copies made the 6-element frictional test
+        compile in ~140 s)."""
         kinetics = self.step.system.kinetics
         if kinetics is None:  # the energetic law: f = 0, ξ free
             return _newton(self, self.start(predictor)), jnp.zeros(())
         beam, b = self.step.system.beam, self.phase0
         f_m, f_M = kinetics.law.static_driving_forces(beam.bending)
-        rest = eqx.tree_at(lambda a: a.pinned, self, jnp.array(True))
-        out = _newton(rest, rest.start(predictor))
-        dofs = element_dofs(beam, out[0][0], b.index)
-        force = -jax.grad(lambda z: split_energy(beam, dofs, z))(out[0][1])[0] / beam.mesh.element_length
-        advance = force > f_M
-        moving = eqx.tree_at(
-            lambda a: (a.pinned, a.target), self, (jnp.array(False), jnp.where(advance, f_M, f_m))
-        )
 
-        def move():
-            x1, res, count, converged, bad = _newton(moving, out[0])
-            return (x1, res, count + out[2], converged, bad), moving.dissipation(x1)
+        def attempt(pinned, target):
+            return eqx.tree_at(lambda a: (a.pinned, a.target), self, (pinned, target))
 
-        return jax.lax.cond(b.on & (advance | (force < f_m)), move, lambda: (out, jnp.zeros(())))
+        def solved(carry):
+            _, pinned, target, out, _ = carry
+            x1, res, count, converged, bad = _newton(attempt(pinned, target), out[0])
+            dofs = element_dofs(beam, x1[0], b.index)
+            force = -jax.grad(lambda z: split_energy(beam, dofs, z))(x1[1])[0] / beam.mesh.element_length
+            moves = pinned & b.on & ((force > f_M) | (force < f_m))
+            out = (x1, res, count + out[2], converged, bad)
+            target = jnp.where(moves, jnp.where(force > f_M, f_M, f_m), target)
+            return moves, ~moves & pinned, target, out, moves
+
+        rest = attempt(jnp.array(True), jnp.zeros(()))
+        start = rest.start(predictor)
+        shapes = jax.eval_shape(lambda x: _newton(rest, x), start)
+        out = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)
+        out = (start, *out[1:])
+        carry = (jnp.array(True), jnp.array(True), jnp.zeros(()), out, jnp.array(False))
+        _, pinned, target, out, _ = jax.lax.while_loop(lambda c: c[0], solved, carry)
+        return out, attempt(pinned, target).dissipation(out[0])
 
     def split(self, x):
         b = self.phase0
