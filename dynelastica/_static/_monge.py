@@ -90,7 +90,8 @@ def abscissa_of_arclength(material: QuasiStaticMaterial, load_at, force_magnitud
     iterations unrolled from ``guess`` (the previous path point's abscissa, a fraction of a nm
     off; default ``arclength``). Written out because optimistix's root_find there, nested in the
     deflection control's Newton, made a 200-point deflection-controlled frictional curve 45–57 ms
-    (loaded machine; the target is 20 ms)."""
+    (loaded machine; the target is 20 ms; 31 ms written out, 12.5 ms where only a boundary at rest
+    looks for it, :func:`boundary_update`)."""
     target = jnp.minimum(arclength, rippled_arclength(material, load_at, force_magnitude, load_at))
     x = jnp.minimum(target, load_at) if guess is None else jnp.clip(guess, 0.0, jnp.minimum(target, load_at))
     for _ in range(ARC_NEWTON):
@@ -122,12 +123,19 @@ def boundary_update(material: QuasiStaticMaterial, load_at, force_magnitude, arc
         return jnp.where(nonzero & finite, jnp.clip(x, 0.0, load_at), 0.0)
 
     advance, retreat = reach(material.advance_moment), reach(material.retreat_moment)
-    # where the thresholds coincide (energetic, harmonic) the clip decides alone: no Newton there
-    # (measured, a 200-point deflection-controlled energetic curve: 54 ms with it, on a loaded machine)
+    if not material.has_phase_state:  # energetic, harmonic: the thresholds coincide, the clip decides
+        return jnp.clip(0.0, advance, retreat)
+    # a boundary that advances (the old abscissa at or below the advance reach) or retreats (at or
+    # above the retreat reach) is set by the clip whatever its material point does (that point
+    # moves towards the clamp as the tube bends more, away as it unbends), so only a boundary
+    # between the two looks for it (measured, 200-point deflection-controlled frictional cantilever,
+    # warm: 31 ms with the Newton at every point and every iteration of the force's Newton, 12.5 ms
+    # so, 6.8 ms when the abscissa was held; harmonic 2.4 ms in the same session)
+    old = jnp.zeros(()) if guess is None else guess
     at_rest = jax.lax.cond(
-        advance < retreat,
+        (advance < old) & (old < retreat) | (guess is None),
         lambda: abscissa_of_arclength(material, load_at, f, arclength_old, guess),
-        lambda: advance,
+        lambda: old,
     )
     return jnp.clip(jnp.where(nonzero, at_rest, 0.0), advance, retreat)
 
