@@ -56,7 +56,7 @@ def standard_outputs(system: MechanicalSystem, t, y: State) -> dict[str, Array]:
         dissipated=y.dissipated,
         rippled_length=beam.rippled_length(y.q, y.phase),
     )
-    if isinstance(y.phase, SharpBoundary):  # the energy of the boundary's remaps at nodes, kept apart
+    if isinstance(y.phase, SharpBoundary):  # its dissipation (f Δs_b, and its remaps at nodes), kept apart
         out.update(
             dissipated=y.dissipated + y.phase_dissipated,
             phase_dissipated=y.phase_dissipated,
