@@ -26,7 +26,8 @@ set of unknowns of the Newton iteration next to q1 (dynelastica/_dynamics/implic
 Scope of this first version (issue 13): one boundary, its rippled side towards s = 0 (a cantilever
 rippling from its clamp: the mode-1 ring-down, the tip and side loads of the default scenes); no
 Maxwell-plateau mixtures. The frictional law's boundary moves at its thresholds (``place``'s
-``force``, the step's return mapping in dynelastica/_dynamics/implicit_sharp.py). The boundary always exists: at s = 0 it waits at ξ = X_MIN.
+``force``, the step's return mapping in dynelastica/_dynamics/implicit_sharp.py). The boundary
+always exists: at s = 0 it waits at ξ = X_MIN.
 :func:`boundary_events` moves the boundary across nodes after a step, and books the energy of
 each such move.
 """
@@ -298,6 +299,11 @@ def place(beam, dofs, z0, hold=False, force=None):
     return z, done & jnp.all(jnp.isfinite(z))
 
 
+def driving_force(beam, dofs, z):
+    """f = −∂U/∂s_b (aJ/nm) of the boundary at z in the element with nodes ``dofs`` (fixed nodes)."""
+    return -jax.grad(lambda z: split_energy(beam, dofs, z))(z)[0] / beam.mesh.element_length
+
+
 def boundary_events(beam, q, boundary: SharpBoundary, thresholds=(0.0, 0.0)):
     """The boundary after a step ends at ``q``: (new boundary, energy released U(q, old) − U(q, new)).
     ``thresholds``: (f_m, f_M), aJ/nm, the driving forces at which it retreats and advances (0, 0 for
@@ -339,9 +345,9 @@ def boundary_events(beam, q, boundary: SharpBoundary, thresholds=(0.0, 0.0)):
     def cross(z):
         dofs = element_dofs(beam, q, k1)
         z = place(beam, dofs, z, hold=True)[0]
-        # the driving force −∂U/∂s_b in the next element beyond the threshold of the move
-        pull = jax.grad(lambda z: split_energy(beam, dofs, z))(z)[0] / beam.mesh.element_length
-        moves = jnp.where(up, -pull > thresholds[1], -pull < thresholds[0])
+        # the driving force in the next element beyond the threshold of the move
+        pull = driving_force(beam, dofs, z)
+        moves = jnp.where(up, pull > thresholds[1], pull < thresholds[0])
         new = SharpBoundary(boundary.active, jnp.where(moves, k1, k), jnp.where(moves, z, z1))
         return new.element, new.z, sharp_energy(beam, q, boundary) - sharp_energy(beam, q, new)
 

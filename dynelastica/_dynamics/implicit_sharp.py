@@ -39,6 +39,7 @@ from .._beam.sharp import (
     X_MIN,
     SharpBoundary,
     branch_element_stiffness,
+    driving_force,
     element_dofs,
     place,
     sharp_energy,
@@ -130,12 +131,12 @@ class _SharpAttempt(_Attempt):
         rest, and where the driving force that leaves at the boundary is past a threshold, the step
         again (from there) with the boundary moving at that threshold. Both passes run one copy of
         the Newton iteration in a loop (measured: two copies made the 6-element frictional test
-        compile in ~140 s)."""
+        compile in ~160 s)."""
         kinetics = self.step.system.kinetics
         if kinetics is None:  # the energetic law: f = 0, ξ free
             return _newton(self, self.start(predictor)), jnp.zeros(())
         beam, b = self.step.system.beam, self.phase0
-        f_m, f_M = kinetics.law.static_driving_forces(beam.bending)
+        f_m, f_M = self.step.system.boundary_thresholds()
 
         def attempt(pinned, target):
             return eqx.tree_at(lambda a: (a.pinned, a.target), self, (pinned, target))
@@ -144,7 +145,7 @@ class _SharpAttempt(_Attempt):
             _, pinned, target, out, _ = carry
             x1, res, count, converged, bad = _newton(attempt(pinned, target), out[0])
             dofs = element_dofs(beam, x1[0], b.index)
-            force = -jax.grad(lambda z: split_energy(beam, dofs, z))(x1[1])[0] / beam.mesh.element_length
+            force = driving_force(beam, dofs, x1[1])
             moves = pinned & b.on & ((force > f_M) | (force < f_m))
             out = (x1, res, count + out[2], converged, bad)
             target = jnp.where(moves, jnp.where(force > f_M, f_M, f_m), target)

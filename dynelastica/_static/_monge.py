@@ -8,8 +8,9 @@ curvature has a closed form through the complementary energy w*(M) = ∫κ dM of
 The rippled region is always an interval [0, s] from the clamp (M decreases along x, and the
 hysteron of every point is monotone in its input), so one number is the whole phase state: the
 rippled arc length, the material interval of tube that is rippled; the boundary abscissa s follows
-from it and the load (:func:`boundary_update`). Deflections y(x) = ∫ tan θ need a quadrature: Gauss–Legendre on each phase
-piece (the integrand is analytic on each piece; its derivative jumps at s).
+from it and the load (:func:`boundary_update`). Deflections y(x) = ∫ tan θ need a quadrature:
+Gauss–Legendre on each phase piece (the integrand is analytic on each piece; its derivative jumps
+at s).
 """
 
 from __future__ import annotations
@@ -82,35 +83,34 @@ def rippled_arclength(material, load_at, force_magnitude, boundary):
 ARC_NEWTON = 5
 
 
-def abscissa_of_arclength(material: QuasiStaticMaterial, load_at, force_magnitude, arclength, guess=None):
+def abscissa_of_arclength(material: QuasiStaticMaterial, load_at, force_magnitude, arclength, guess):
     """The abscissa x ∈ [0, ℓ] up to which the rippled region [0, x] holds ``arclength`` nm of tube
     under |F|: where a boundary at rest on its material point is now. The slope on [0, x] is the
     rippled branch's whatever lies beyond x, so the arc length A(x) grows at the rate
     A'(x) = 1/cos θ(x) ≥ 1 and x ≤ ``arclength``. Newton with that exact derivative, ARC_NEWTON
     iterations unrolled from ``guess`` (the previous path point's abscissa, a fraction of a nm
-    off; default ``arclength``). Written out because optimistix's root_find there, nested in the
+    off); an ``arclength`` beyond what [0, ℓ] holds gives ℓ. Written out because optimistix's root_find there, nested in the
     deflection control's Newton, made a 200-point deflection-controlled frictional curve 45–57 ms
     (loaded machine; the target is 20 ms; 31 ms written out, 12.5 ms where only a boundary at rest
     looks for it, :func:`boundary_update`)."""
-    target = jnp.minimum(arclength, rippled_arclength(material, load_at, force_magnitude, load_at))
-    x = jnp.minimum(target, load_at) if guess is None else jnp.clip(guess, 0.0, jnp.minimum(target, load_at))
+    x = jnp.clip(guess, 0.0, jnp.minimum(arclength, load_at))
     for _ in range(ARC_NEWTON):
         sine = sine_slope(material, load_at, force_magnitude, x, x)
         cosine = jnp.sqrt(jnp.maximum(1.0 - sine**2, 1e-30))
         x = jnp.clip(
-            x - (rippled_arclength(material, load_at, force_magnitude, x) - target) * cosine, 0.0, load_at
+            x - (rippled_arclength(material, load_at, force_magnitude, x) - arclength) * cosine, 0.0, load_at
         )
-    return jnp.where(target > 0, x, 0.0)
+    return jnp.where(arclength > 0, x, 0.0)
 
 
-def boundary_update(material: QuasiStaticMaterial, load_at, force_magnitude, arclength_old, guess=None):
+def boundary_update(material: QuasiStaticMaterial, load_at, force_magnitude, arclength_old, boundary_old):
     """Quasi-static phase update at one path point (docs/model.md §4): the boundary's abscissa.
 
     Smooth material ripples where |M| > M_advance (x < ℓ − M_advance/|F|); rippled material reverts
     where |M| < M_retreat (x > ℓ − M_retreat/|F|); between the two the boundary stays on its
-    material point, ``arclength_old`` nm of tube from the clamp (at the abscissa that now holds that
-    much rippled tube; ``guess``: a start for that abscissa). With M_advance = M_retreat = M_0 this is the energetic law, with +inf the
-    harmonic one. Holding the abscissa instead (the first version) let a frictional boundary at rest
+    material point, ``arclength_old`` nm of tube from the clamp, at the abscissa that now holds that
+    much rippled tube (``boundary_old``: the previous abscissa). With M_advance = M_retreat = M_0
+    this is the energetic law, with +inf the harmonic one. Holding the abscissa instead (the first version) let a frictional boundary at rest
     run back along the tube as it unbent: 0.95 nm of the 42.97 nm rippled at 40 nN on the 20-walled
     cantilever's unloading, ℓ = 112 nm (docs/benchmarks.md, "the frictional law's sharp boundary").
     """
@@ -131,17 +131,17 @@ def boundary_update(material: QuasiStaticMaterial, load_at, force_magnitude, arc
     # between the two looks for it (measured, 200-point deflection-controlled frictional cantilever,
     # warm: 31 ms with the Newton at every point and every iteration of the force's Newton, 12.5 ms
     # so, 6.8 ms when the abscissa was held; harmonic 2.4 ms in the same session)
-    old = jnp.zeros(()) if guess is None else guess
     at_rest = jax.lax.cond(
-        (advance < old) & (old < retreat) | (guess is None),
-        lambda: abscissa_of_arclength(material, load_at, f, arclength_old, guess),
-        lambda: old,
+        (advance < boundary_old) & (boundary_old < retreat),
+        lambda: abscissa_of_arclength(material, load_at, f, arclength_old, boundary_old),
+        lambda: boundary_old,
     )
     return jnp.clip(jnp.where(nonzero, at_rest, 0.0), advance, retreat)
 
 
-def force_for_deflection(material, load_at, target, arclength_old, guess, boundary_old=None):
-    """|F| such that y(ℓ) = ``target`` ≥ 0 given the previous rippled arc length (Newton, optimistix).
+def force_for_deflection(material, load_at, target, arclength_old, boundary_old, guess):
+    """|F| such that y(ℓ) = ``target`` ≥ 0 given the previous rippled arc length and boundary
+    abscissa (Newton, optimistix).
 
     y(ℓ) increases strictly with |F| (more force: more curvature and more rippling), so the root
     is unique; it is piecewise smooth (kinks where the boundary starts or stops moving), and Newton
@@ -178,7 +178,7 @@ def solve_path(material: QuasiStaticMaterial, load_at, control: str, values):
         else:
             guess = jnp.where(previous_force > 0, previous_force, stiffness_guess * jnp.abs(value))
             magnitude, converged = force_for_deflection(
-                material, load_at, jnp.abs(value), arclength_old, guess, boundary_old
+                material, load_at, jnp.abs(value), arclength_old, boundary_old, guess
             )
         boundary = boundary_update(material, load_at, magnitude, arclength_old, boundary_old)
         y = deflection(material, load_at, magnitude, boundary, load_at)
