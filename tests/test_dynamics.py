@@ -1,6 +1,7 @@
 """The inertial beam in time: ring-down frequency, conservation, energy audit, failures, stress."""
 
 import diffrax
+import jax
 import numpy as np
 import pytest
 
@@ -8,7 +9,7 @@ import dynelastica as d
 from dynelastica._beam.beam import Beam
 from dynelastica._beam.modal import modal_analysis
 from dynelastica._dynamics.implicit import ImplicitMidpoint
-from dynelastica._dynamics.initial import mode_state, transverse_modes
+from dynelastica._dynamics.initial import mode_state, relax_axial, relaxed_axial, transverse_modes
 from dynelastica._dynamics.simulate import (
     STABILITY_FRACTION,
     energy_balance,
@@ -163,6 +164,22 @@ def test_large_tip_rotation_settles_on_the_elastica():
     assert np.degrees(np.arctan2(nodal[-1, 3], nodal[-1, 2])) > 60
     assert tip[1] / length == pytest.approx(0.71379, abs=1e-4)
     assert -tip[0] / length == pytest.approx(0.38763, abs=1e-4)
+
+
+@pytest.mark.parametrize("law, elements", [("harmonic", 4), ("energetic", 16)])
+def test_axial_relaxation_converges_and_says_when_it_does_not(law, elements):
+    """The relaxed mode shape is an axial equilibrium, and the flag says so (at Newton's earlier
+    rtol 1e-13 it never did: the step cannot fall below the DOFs' round-off); a shape without one
+    (NaN) raises instead of coming back as a state."""
+    b = beam(law, elements=elements)
+    q = mode_state(b, 1, 25.0)
+    relaxed, converged = relaxed_axial(b, q)
+    assert bool(converged)
+    axial = np.isin(b.free % 4, (0, 2))
+    force = np.asarray(jax.grad(b.elastic_energy)(q))[axial] / b.axial_stiffness
+    assert np.max(np.abs(force)) < 1e-12  # round-off floor ~5e-15 (measured)
+    with pytest.raises(DynelasticaError, match="relax_axial"):
+        relax_axial(b, q.at[0].set(np.nan))
 
 
 def test_bad_duration_and_step():

@@ -259,8 +259,11 @@ ENGINES = textwrap.dedent(
 
 def test_sharded_and_dask_runs_match_the_in_process_one(stopped_and_resumed, tmp_path):
     """In a fresh process with 2 host CPU devices: the batches sharded over both, then the lanes on a
-    2-worker Dask LocalCluster; both bitwise equal to the in-process run (measured: the rows of a
-    vmapped batch do not depend on how the batch is split)."""
+    2-worker Dask LocalCluster (whose workers inherit the 2 devices): bitwise equal to each other
+    (the rows of a vmapped batch do not depend on how the batch is split), and equal to the
+    in-process run on one device to round-off. Measured: bitwise on the host of 2026-12-22; on this
+    AMD EPYC host (2026-12-24) 11 of the 12 lanes differ by at most 3.9e-15 relative, the rippled
+    ones too (XLA's CPU code for a process of 2 devices orders some sums otherwise)."""
     resumed = stopped_and_resumed[-1]
     script = tmp_path / "engines.py"
     script.write_text(ENGINES)
@@ -278,10 +281,10 @@ def test_sharded_and_dask_runs_match_the_in_process_one(stopped_and_resumed, tmp
     )
     assert done.returncode == 0, done.stderr[-3000:]
     out = json.loads(done.stdout.strip().splitlines()[-1])
-    expected = [[float(w).hex() for w in r.angular_frequency] for r in resumed.results]
     assert out["sharded status"] == "complete" and out["dask status"] == "complete"
-    assert out["sharded"] == expected
-    assert out["dask"] == expected
+    assert out["dask"] == out["sharded"]
+    sharded = np.array([[float.fromhex(w) for w in r] for r in out["sharded"]])
+    np.testing.assert_allclose(sharded, frequencies(resumed), rtol=1e-12, atol=0)
 
 
 def test_a_failed_lane_is_recorded_and_the_others_run(tmp_path, capsys):

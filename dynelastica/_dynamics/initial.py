@@ -36,20 +36,52 @@ def _axial_mask(beam: Beam) -> np.ndarray:
     return np.isin(beam.free % 4, (0, 2))
 
 
-@compiled
-def relax_axial(beam: Beam, q: Float[Array, " dofs"]) -> Float[Array, " dofs"]:
-    """Keep the transverse DOFs of ``q`` and put the axial ones (x, x') in equilibrium (Newton).
+#: largest axial force / EA left by a converged :func:`relax_axial` (its round-off floor is 1e-15 to
+#: 6e-15 on 4–16 elements, measured)
+RELAXED_AXIAL_RESIDUAL = 1e-11
 
-    A linear mode shape imposed at finite amplitude stretches the centreline to second order; with the
-    tube's large EA that stretch would hold far more energy than the bending and ring axially.
-    """
+
+def relaxed_axial(beam: Beam, q: Float[Array, " dofs"]):
+    """(``q`` with its axial DOFs (x, x') in equilibrium and the transverse ones kept, whether that
+    Newton iteration converged): :func:`relax_axial` for traced code, which must carry the flag on
+    (an unconverged relaxation is a wrong state, not an error of the caller's input)."""
     axial = jnp.asarray(np.flatnonzero(_axial_mask(beam)))
 
     def residual(x, args):
         return jax.grad(beam.elastic_energy)(q.at[axial].set(x))[axial] / beam.axial_stiffness
 
     sol = optx.root_find(residual, optx.Newton(rtol=1e-13, atol=1e-15), q[axial], max_steps=50, throw=False)
-    return q.at[axial].set(sol.value)
+    relaxed = q.at[axial].set(sol.value)
+    # converged by the residual (force / EA), not by optimistix's flag: its step criterion at rtol
+    # 1e-13 sits at the DOFs' round-off, so the flag was False for every relaxation though the
+    # residual was ~3e-15 after 4 steps (measured, 20-walled, 200 nm, 4–16 elements, 1–200 nm of
+    # tip). Kept at 1e-13 all the same: at rtol 1e-10 the relaxed state moved by ~3e-14 nm, and that
+    # moved the main job's 34 nm ring-down by 0.013 nm in amplitude and 1.2e-4 in B_eff/B (the
+    # rippled ring-down amplifies its start: docs/benchmarks.md, "node crossings without a jump")
+    left = jnp.max(jnp.abs(residual(sol.value, None)))
+    return relaxed, jnp.all(jnp.isfinite(relaxed)) & (left <= RELAXED_AXIAL_RESIDUAL)
+
+
+_relaxed_axial = compiled(relaxed_axial)
+
+
+def relax_axial(beam: Beam, q: Float[Array, " dofs"]) -> Float[Array, " dofs"]:
+    """Keep the transverse DOFs of ``q`` and put the axial ones (x, x') in equilibrium (Newton).
+
+    A linear mode shape imposed at finite amplitude stretches the centreline to second order; with the
+    tube's large EA that stretch would hold far more energy than the bending and ring axially.
+
+    Raises :class:`DynelasticaError` where 50 Newton steps leave an axial force above
+    ``RELAXED_AXIAL_RESIDUAL`` × EA (a shape without a finite axial equilibrium); inside traced code
+    use :func:`relaxed_axial`, which returns the flag instead.
+    """
+    relaxed, converged = _relaxed_axial(beam, q)
+    if not isinstance(converged, jax.core.Tracer) and not bool(converged):
+        raise DynelasticaError(
+            "relax_axial: 50 Newton steps left an axial force above "
+            f"{RELAXED_AXIAL_RESIDUAL:g} EA in this shape (is it finite?)"
+        )
+    return relaxed
 
 
 def mode_state(beam: Beam, mode: int, tip_amplitude: float) -> Float[Array, " dofs"]:

@@ -14,7 +14,7 @@ import optimistix as optx
 from jaxtyping import Array
 
 from .._beam.modal import modal_analysis
-from .._dynamics.initial import mode_state, relax_axial, transverse_modes
+from .._dynamics.initial import mode_state, relaxed_axial, transverse_modes
 from .._dynamics.system import MechanicalSystem, MechanicalTerm, State, require_cells
 from .._dynamics.verlet import VelocityVerlet
 from .._errors import DynelasticaError
@@ -38,7 +38,9 @@ ORBIT_SAMPLES = 257
 #: Measured (30-walled, 300 nm, harmonic): 4.5e-7 at 5 nm and 1.6e-5 at 30 nm on the family (8 and
 #: 16 elements; it grows as A²); on 8 elements a 5 → 10 and a 10 → 15 nm step converged instead to
 #: orbits that carry an axial vibration, 0.32 and 0.53 of the elastic energy, whose frequencies
-#: (+5e-6, −3.4e-5 against +2.0e-5, +4.6e-5 on the family) looked like an answer
+#: (+5e-6, −3.4e-5 against +2.0e-5, +4.6e-5 on the family) looked like an answer. A constant of
+#: the source, not a setting: the traced entry points kept in the persistent cache are keyed on the
+#: sources' digests, so a value assigned at run time is not seen by them
 FAMILY_AXIAL_EXCESS = 1e-3
 
 
@@ -137,7 +139,7 @@ class _Shooting(eqx.Module):
             q = self.rest.at[self.tip].add(amplitude)
             return q.at[others].add(amplitude * self.scale[others] * x[:-1])
         coefficients = jnp.concatenate([jnp.ones(1), x[:-1]])
-        return relax_axial(self.system.beam, self.rest + amplitude * self.shapes @ coefficients)
+        return relaxed_axial(self.system.beam, self.rest + amplitude * self.shapes @ coefficients)[0]
 
     def period_half(self, x):
         return self.tau0 * (1.0 + x[-1])
@@ -189,13 +191,17 @@ class _Shooting(eqx.Module):
 
     def on_family(self, x, amplitude):
         """Whether the orbit from ``x`` is on the mode-1 family: no axial vibration of its own
-        (``FAMILY_AXIAL_EXCESS``; always for the reduced shooting, whose axial DOFs are relaxed)."""
-        if self.shapes is not None:
-            return jnp.asarray(True)
+        (``FAMILY_AXIAL_EXCESS``), measured against the same shape axially relaxed, and that
+        relaxation converged (else the excess is not known and the orbit is not accepted). For the
+        reduced shooting, whose axial DOFs are relaxed, only that its relaxation converged."""
         beam = self.system.beam
+        if self.shapes is not None:
+            coefficients = jnp.concatenate([jnp.ones(1), x[:-1]])
+            return relaxed_axial(beam, self.rest + amplitude * self.shapes @ coefficients)[1]
         q0 = self.configuration(x, amplitude)
         energy = beam.elastic_energy(q0)
-        return energy - beam.elastic_energy(relax_axial(beam, q0)) <= FAMILY_AXIAL_EXCESS * energy
+        relaxed, converged = relaxed_axial(beam, q0)
+        return converged & (energy - beam.elastic_energy(relaxed) <= FAMILY_AXIAL_EXCESS * energy)
 
     def guess(self, amplitude):
         """x of the linear mode shape at ``amplitude`` (axially relaxed)."""
