@@ -1,0 +1,123 @@
+"""Issue 13 prototype: does the sharp ring-down settle with the step once the mesh's top modes are damped?
+
+docs/benchmarks.md ("node crossings without a jump") found that the undamped 3.2-period ring-down
+of the energetic beam (20-walled, 200 nm cantilever, mode 1 from rest at 25 nm, implicit) does not
+settle as the step falls, in either representation: the sharp 16-element B_eff/B moved
+0.88494 → 0.88602 → 0.88444 (mode-1 coordinate) at T₁/400, /800, /1600, and two runs 3e-9 nm apart
+diverged ×2 a step. The massless boundary follows the clamp's moment, the top transverse modes'
+too, whose periods are a few steps, and the implicit midpoint rule leaves them undamped.
+
+This prototype adds a Kelvin–Voigt (stiffness-proportional) damping force −β K(q_mid) v to the
+sharp step's momentum equation, β = 2 ζ₁/ω₁, so that mode k is damped at ζ_k = ζ₁ ω_k/ω₁ (the
+top modes, ω_k/ω₁ ~ 60–300, at ζ_k ~ 1e-2 for ζ₁ = 1e-4) and mode 1 barely (its amplitude falls by
+2π ζ₁ a period). It is a patch of the library's sharp attempt, for this experiment only:
+``R_q += β K_qq(x_mid) Δq`` (the Hessian–vector product ``evaluate`` already forms), not in the
+Newton Jacobian (β/(h/2) ≤ 0.1 of the stiffness there: Newton still converges, a little slower)
+and not booked in the energy audit (the audit then shows the energy the damping took).
+
+Printed per (elements, step, ζ₁): B_eff/B = (ω/ω₁)² from the zero crossings of the tip and of the
+linear mode-1 coordinate (bench_sharp.py's measures), the tip amplitude of the last cycle, the
+nucleations, the steps, the wall time (compilation included: each row compiles).
+
+Usage: python analysis/proto_sharp_kelvin_voigt.py [--elements 16] [--per-period 400 800 1600]
+    [--zeta 0 1e-4] [--periods 3.2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from bench_sharp import TUBE, _mode_1, _period, _stiffness_ratio
+
+import dynelastica as d
+import dynelastica.resonance as dr
+from dynelastica import ImplicitMidpoint, mode_state
+from dynelastica._dynamics import implicit_sharp
+
+_ORIGINAL = implicit_sharp._SharpAttempt.evaluate
+BETA = {"value": 0.0}  # ps; read when the step is traced (jax.clear_caches() between values)
+
+
+def _damped_evaluate(self, x1):
+    res = _ORIGINAL(self, x1)
+    beta = BETA["value"]
+    if beta == 0.0:
+        return res
+    q1, z1 = x1
+    layout = self.step.layout
+    q_mid, dq = 0.5 * (self.q0 + q1), q1 - self.q0
+    z_mid = 0.5 * (self.phase0.z + z1)
+    grad_q = jax.grad(self._energy, 0)
+    _, k_dq = jax.jvp(lambda q: grad_q(q, z_mid), (q_mid,), (dq,))
+    r = res.r + layout.nodal(beta * k_dq) * layout.mask
+    merit = (
+        res.merit
+        - 0.5 * jnp.sum((res.r / self.step.weight) ** 2)
+        + 0.5 * jnp.sum((r / self.step.weight) ** 2)
+    )
+    return type(res)(**{**{f: getattr(res, f) for f in res.__dataclass_fields__}, "r": r, "merit": merit})
+
+
+implicit_sharp._SharpAttempt.evaluate = _damped_evaluate
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--elements", type=int, nargs="+", default=[16])
+    parser.add_argument("--per-period", type=int, nargs="+", default=[400, 800, 1600])
+    parser.add_argument("--zeta", type=float, nargs="+", default=[0.0, 1e-4])
+    parser.add_argument("--periods", type=float, default=3.2)
+    parser.add_argument("--amplitude", type=float, default=25.0)
+    args = parser.parse_args()
+    print(
+        f"sharp ring-down, mode 1 from rest at {args.amplitude:g} nm, implicit, {args.periods:g} periods,"
+        " Kelvin–Voigt β = 2ζ₁/ω₁ on the sharp step (not booked: the audit is the energy it took)"
+    )
+    print(
+        f"{'el':>3} {'T1/':>5} {'zeta1':>7} {'status':>9} {'B/B tip':>10} {'mode-1':>10} {'last A nm':>9}"
+        f" {'nucl.':>5} {'steps':>6} {'audit':>8} {'wall s':>6}"
+    )
+    for n in args.elements:
+        system = d.dynamic_beam(TUBE, "energetic", 200.0, n, boundaries="sharp")
+        period = _period(system)
+        omega1 = 2 * np.pi / period
+        for per_period in args.per_period:
+            for zeta in args.zeta:
+                BETA["value"] = 2 * zeta / omega1
+                jax.clear_caches()
+                start = time.perf_counter()
+                y0 = d.initial_state(system, mode_state(system.beam, 1, args.amplitude))
+                run = d.simulate(
+                    system,
+                    y0,
+                    args.periods * period,
+                    saves=int(args.periods * per_period) + 1,
+                    solver=ImplicitMidpoint(),
+                    dt=period / per_period,
+                    progress=False,
+                    outputs=_mode_1(system),
+                    energy_tolerance=1.0,
+                )
+                wall = time.perf_counter() - start
+                out = {k: np.asarray(v) for k, v in run.outputs.items()}
+                tip = _stiffness_ratio(run.time, out["tip_displacement"][:, 1], period)
+                mode = _stiffness_ratio(run.time, out["mode_1"], period)
+                try:
+                    last = float(dr.ring_down(run.time, out["tip_displacement"][:, 1]).amplitude[-1])
+                except d.DynelasticaError:
+                    last = float("nan")
+                rippled = out["rippled_length"] > 1e-3 * system.beam.mesh.element_length
+                nucleations = int(np.sum(rippled[1:] & ~rippled[:-1]))
+                print(
+                    f"{n:3d} {per_period:5d} {zeta:7.1e} {run.status.value:>9} {tip:10.7f} {mode:10.7f} {last:9.4f}"
+                    f" {nucleations:5d} {int(run.steps):6d} {run.relative_imbalance:8.1e} {wall:6.1f}",
+                    flush=True,
+                )
+
+
+if __name__ == "__main__":
+    main()
