@@ -11,13 +11,15 @@ This prototype adds a Kelvin–Voigt (stiffness-proportional) damping force −�
 sharp step's momentum equation, β = 2 ζ₁/ω₁, so that mode k is damped at ζ_k = ζ₁ ω_k/ω₁ (the
 top modes, ω_k/ω₁ ~ 60–300, at ζ_k ~ 1e-2 for ζ₁ = 1e-4) and mode 1 barely (its amplitude falls by
 2π ζ₁ a period). It is a patch of the library's sharp attempt, for this experiment only:
-``R_q += β K_qq(x_mid) Δq`` (the Hessian–vector product ``evaluate`` already forms), not in the
-Newton Jacobian (β/(h/2) ≤ 0.1 of the stiffness there: Newton still converges, a little slower)
-and not booked in the energy audit (the audit then shows the energy the damping took).
+``R_q += β K_qq(x_mid) Δq`` (the Hessian–vector product ``evaluate`` already forms), in the
+Newton Jacobian as (h/2 + β) K (the split element's condensed block scaled alike: an
+approximation of the Jacobian only), and not booked in the energy audit (the audit then shows the
+energy the damping took). Patched at class level: run nothing but the sharp beam with it.
 
 Printed per (elements, step, ζ₁): B_eff/B = (ω/ω₁)² from the zero crossings of the tip and of the
 linear mode-1 coordinate (bench_sharp.py's measures), the tip amplitude of the last cycle, the
-nucleations, the steps, the wall time (compilation included: each row compiles).
+nucleations, the steps, the wall time (compilation included: each row compiles), and per cycle
+of the tip (``dr.ring_down``) its amplitude and B_eff/B, to compare runs at equal amplitude.
 
 Usage: python analysis/proto_sharp_kelvin_voigt.py [--elements 16] [--per-period 400 800 1600]
     [--zeta 0 1e-4] [--periods 3.2]
@@ -37,6 +39,7 @@ import dynelastica as d
 import dynelastica.resonance as dr
 from dynelastica import ImplicitMidpoint, mode_state
 from dynelastica._dynamics import implicit_sharp
+from dynelastica._dynamics import layout as _layout
 
 _ORIGINAL = implicit_sharp._SharpAttempt.evaluate
 BETA = {"value": 0.0}  # ps; read when the step is traced (jax.clear_caches() between values)
@@ -63,6 +66,18 @@ def _damped_evaluate(self, x1):
 
 
 implicit_sharp._SharpAttempt.evaluate = _damped_evaluate
+
+_TANGENT = _layout.NodalLayout.tangent_of
+
+
+def _damped_tangent_of(self, ke, c, h, exact=None):
+    # J = c M + (h/2 + β) K: the damping's β K(x_mid) in the Jacobian too (without it Newton failed
+    # at step 2 on 32 elements at ζ₁ = 1e-4, T₁/800, and on 16 at 3e-4, T₁/400); on the split element
+    # β times its condensed block, an approximation of the Jacobian only
+    return _TANGENT(self, ke * (1.0 + 2.0 * BETA["value"] / h), c, h, exact)
+
+
+_layout.NodalLayout.tangent_of = _damped_tangent_of
 
 
 def main() -> None:
@@ -107,9 +122,16 @@ def main() -> None:
                 tip = _stiffness_ratio(run.time, out["tip_displacement"][:, 1], period)
                 mode = _stiffness_ratio(run.time, out["mode_1"], period)
                 try:
-                    last = float(dr.ring_down(run.time, out["tip_displacement"][:, 1]).amplitude[-1])
+                    cycles = dr.ring_down(run.time, out["tip_displacement"][:, 1])
+                    last = float(cycles.amplitude[-1])
+                    per_cycle = " ".join(
+                        f"{a:.3f}:{(w * period / (2 * np.pi)) ** 2:.5f}"
+                        for a, w in zip(
+                            np.asarray(cycles.amplitude), np.asarray(cycles.angular_frequency), strict=True
+                        )
+                    )
                 except d.DynelasticaError:
-                    last = float("nan")
+                    last, per_cycle = float("nan"), ""
                 rippled = out["rippled_length"] > 1e-3 * system.beam.mesh.element_length
                 nucleations = int(np.sum(rippled[1:] & ~rippled[:-1]))
                 print(
@@ -117,6 +139,7 @@ def main() -> None:
                     f" {nucleations:5d} {int(run.steps):6d} {run.relative_imbalance:8.1e} {wall:6.1f}",
                     flush=True,
                 )
+                print(f"      cycles (tip amplitude nm : B_eff/B): {per_cycle}", flush=True)
 
 
 if __name__ == "__main__":

@@ -168,17 +168,27 @@ def test_large_tip_rotation_settles_on_the_elastica():
 
 @pytest.mark.parametrize("law, elements", [("harmonic", 4), ("energetic", 16)])
 def test_axial_relaxation_converges_and_says_when_it_does_not(law, elements):
-    """The relaxed mode shape is an axial equilibrium, and the flag says so (at Newton's earlier
-    rtol 1e-13 it never did: the step cannot fall below the DOFs' round-off); a shape without one
-    (NaN) raises instead of coming back as a state."""
+    """The mode shape imposed at 25 nm, before its relaxation, stretches the centreline; relaxed, it
+    is an axial equilibrium, and the flag says so (optimistix's own flag was False for every
+    relaxation: its termination also asks for a residual below atol = 1e-15, under the round-off
+    floor). A shape without one (NaN) raises a SolverError instead of coming back as a state."""
     b = beam(law, elements=elements)
-    q = mode_state(b, 1, 25.0)
+    omega, shapes = transverse_modes(b)
+    tip = int(np.flatnonzero(b.free == 4 * b.mesh.elements + 1)[0])
+    q = b.rest() + shapes[:, 0] * (25.0 / shapes[tip, 0])
+    axial = np.isin(b.free % 4, (0, 2))
+
+    def force(q):
+        return np.max(np.abs(np.asarray(jax.grad(b.elastic_energy)(q))[axial])) / b.axial_stiffness
+
+    assert force(q) > 1e-3  # measured 1.5e-2 (harmonic, 4 elements), 1.4e-2 (energetic, 16)
     relaxed, converged = relaxed_axial(b, q)
     assert bool(converged)
-    axial = np.isin(b.free % 4, (0, 2))
-    force = np.asarray(jax.grad(b.elastic_energy)(q))[axial] / b.axial_stiffness
-    assert np.max(np.abs(force)) < 1e-12  # round-off floor ~5e-15 (measured)
-    with pytest.raises(DynelasticaError, match="relax_axial"):
+    assert force(relaxed) < 1e-12  # round-off floor 1.4e-15 to 6e-15 on 4–16 elements (measured)
+    np.testing.assert_array_equal(np.asarray(relaxed)[~axial], np.asarray(q)[~axial])
+    # the public function runs the compiled entry: the same state to round-off (another compilation)
+    np.testing.assert_allclose(np.asarray(relax_axial(b, q)), np.asarray(relaxed), rtol=0, atol=1e-12)
+    with pytest.raises(d.SolverError, match="relax_axial"):
         relax_axial(b, q.at[0].set(np.nan))
 
 

@@ -263,7 +263,7 @@ def test_sharded_and_dask_runs_match_the_in_process_one(stopped_and_resumed, tmp
     (the rows of a vmapped batch do not depend on how the batch is split), and equal to the
     in-process run on one device to round-off. Measured: bitwise on the host of 2026-12-22; on this
     AMD EPYC host (2026-12-24) 11 of the 12 lanes differ by at most 3.9e-15 relative, the rippled
-    ones too (XLA's CPU code for a process of 2 devices orders some sums otherwise)."""
+    ones too (not taken apart: the per-device batch size, or the code of a process of 2 devices)."""
     resumed = stopped_and_resumed[-1]
     script = tmp_path / "engines.py"
     script.write_text(ENGINES)

@@ -36,8 +36,10 @@ def _axial_mask(beam: Beam) -> np.ndarray:
     return np.isin(beam.free % 4, (0, 2))
 
 
-#: largest axial force / EA left by a converged :func:`relax_axial` (its round-off floor is 1e-15 to
-#: 6e-15 on 4–16 elements, measured)
+#: largest residual of a converged :func:`relax_axial`: the axial DOFs' forces over EA (x rows,
+#: dimensionless) and moments over EA (x' rows, nm). Its round-off floor grows with the element
+#: count (absolute positions cancel, ~L/h): measured 1.4e-15 to 6e-15 on 4–16 elements, 4.4e-14 on
+#: 64, 8.9e-14 on 128, 2.1e-13 on 256 (a 1000 nm tube at 300 nm of tip); 30-walled tubes ≤ 1.5e-14
 RELAXED_AXIAL_RESIDUAL = 1e-11
 
 
@@ -52,12 +54,13 @@ def relaxed_axial(beam: Beam, q: Float[Array, " dofs"]):
 
     sol = optx.root_find(residual, optx.Newton(rtol=1e-13, atol=1e-15), q[axial], max_steps=50, throw=False)
     relaxed = q.at[axial].set(sol.value)
-    # converged by the residual (force / EA), not by optimistix's flag: its step criterion at rtol
-    # 1e-13 sits at the DOFs' round-off, so the flag was False for every relaxation though the
-    # residual was ~3e-15 after 4 steps (measured, 20-walled, 200 nm, 4–16 elements, 1–200 nm of
-    # tip). Kept at 1e-13 all the same: at rtol 1e-10 the relaxed state moved by ~3e-14 nm, and that
+    # converged by the residual, not by optimistix's flag: Newton's termination also asks for
+    # max |residual| < atol = 1e-15, below its round-off floor (RELAXED_AXIAL_RESIDUAL), so every
+    # relaxation runs its 50 steps and the flag is False, though the residual is at that floor after
+    # ~4 (measured, 20-walled, 200 nm, 4–16 elements, 1–200 nm of tip). The 50 steps are kept (a
+    # few ms, compiled): with atol or rtol loosened the relaxed state moves by ~3e-14 nm, and that
     # moved the main job's 34 nm ring-down by 0.013 nm in amplitude and 1.2e-4 in B_eff/B (the
-    # rippled ring-down amplifies its start: docs/benchmarks.md, "node crossings without a jump")
+    # rippled ring-down amplifies its start: docs/benchmarks.md, "the main job")
     left = jnp.max(jnp.abs(residual(sol.value, None)))
     return relaxed, jnp.all(jnp.isfinite(relaxed)) & (left <= RELAXED_AXIAL_RESIDUAL)
 
@@ -71,13 +74,13 @@ def relax_axial(beam: Beam, q: Float[Array, " dofs"]) -> Float[Array, " dofs"]:
     A linear mode shape imposed at finite amplitude stretches the centreline to second order; with the
     tube's large EA that stretch would hold far more energy than the bending and ring axially.
 
-    Raises :class:`DynelasticaError` where 50 Newton steps leave an axial force above
-    ``RELAXED_AXIAL_RESIDUAL`` × EA (a shape without a finite axial equilibrium); inside traced code
-    use :func:`relaxed_axial`, which returns the flag instead.
+    Raises :class:`SolverError` where 50 Newton steps leave a residual above
+    ``RELAXED_AXIAL_RESIDUAL`` (a shape without a finite axial equilibrium, e.g. NaN in it); inside
+    traced code use :func:`relaxed_axial`, which returns the flag instead.
     """
     relaxed, converged = _relaxed_axial(beam, q)
     if not isinstance(converged, jax.core.Tracer) and not bool(converged):
-        raise DynelasticaError(
+        raise SolverError(
             "relax_axial: 50 Newton steps left an axial force above "
             f"{RELAXED_AXIAL_RESIDUAL:g} EA in this shape (is it finite?)"
         )
@@ -86,7 +89,8 @@ def relax_axial(beam: Beam, q: Float[Array, " dofs"]) -> Float[Array, " dofs"]:
 
 def mode_state(beam: Beam, mode: int, tip_amplitude: float) -> Float[Array, " dofs"]:
     """The ``mode``-th transverse mode (1-based) scaled to ``tip_amplitude`` nm of tip deflection, axially
-    relaxed. Raises if the beam has fewer transverse modes."""
+    relaxed. Raises :class:`DynelasticaError` if the beam has fewer transverse modes, and
+    :class:`SolverError` if the axial relaxation does not converge (:func:`relax_axial`)."""
     if isinstance(mode, bool) or not isinstance(mode, int) or mode < 1:
         raise DynelasticaError(f"initial.mode must be an integer >= 1; got {mode!r}")
     omega, shapes = transverse_modes(beam)

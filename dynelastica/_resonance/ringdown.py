@@ -186,7 +186,9 @@ def ring_down_lanes(
     ``devices`` > 1 splits the rows over that many local JAX devices (``jax.shard_map``: each
     device runs its share as its own vmapped loop, with no communication; the batch is padded to a
     multiple of ``devices`` with copies of its last row). The rows' numbers do not depend on it
-    (bitwise, measured on 2 host CPU devices). ``rows``: pad the batch to at least this many rows,
+    beyond round-off (bitwise on one host with 2 host CPU devices; on another, 2026-12-24, up to
+    3.9e-15 relative against a one-device process, for a reason not taken apart: the per-device
+    batch size or the code of a process with 2 devices). ``rows``: pad the batch to at least this many rows,
     so that batches of different sizes share one compilation (the batch size is a shape); every
     device gets at least 2 rows, so that no row runs in a batch of one.
 
@@ -292,7 +294,8 @@ def _curves_of(times, tips, omega1, dissipative, cycles, wall) -> ResonanceCurve
 
 def _curve(t, tips, omega1, dissipative, cycles, wall) -> ResonanceCurve:
     """Per-run cycle analysis; a run that diverged or holds fewer than two periods (a strongly softened
-    tube in a short record) gives NaN at its amplitude, not an error for the whole curve."""
+    tube in a short record) gives NaN at its amplitude, not an error for the whole curve (a start
+    whose axial relaxation fails raises before the runs: ``mode_state``)."""
     n = tips.shape[0]
     amplitude, omega, zeta, spread = (np.full(n, np.nan) for _ in range(4))
     records = []

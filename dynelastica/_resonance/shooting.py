@@ -14,7 +14,7 @@ import optimistix as optx
 from jaxtyping import Array
 
 from .._beam.modal import modal_analysis
-from .._dynamics.initial import mode_state, relaxed_axial, transverse_modes
+from .._dynamics.initial import _relaxed_axial, mode_state, transverse_modes
 from .._dynamics.system import MechanicalSystem, MechanicalTerm, State, require_cells
 from .._dynamics.verlet import VelocityVerlet
 from .._errors import DynelasticaError
@@ -139,7 +139,9 @@ class _Shooting(eqx.Module):
             q = self.rest.at[self.tip].add(amplitude)
             return q.at[others].add(amplitude * self.scale[others] * x[:-1])
         coefficients = jnp.concatenate([jnp.ones(1), x[:-1]])
-        return relaxed_axial(self.system.beam, self.rest + amplitude * self.shapes @ coefficients)[0]
+        # the compiled entry: eager callers (backbone's and branch's orbit samples) would otherwise
+        # trace and compile the relaxation at every call (measured: 1.6 s each, 8 elements, 3 modes)
+        return _relaxed_axial(self.system.beam, self.rest + amplitude * self.shapes @ coefficients)[0]
 
     def period_half(self, x):
         return self.tau0 * (1.0 + x[-1])
@@ -197,10 +199,12 @@ class _Shooting(eqx.Module):
         beam = self.system.beam
         if self.shapes is not None:
             coefficients = jnp.concatenate([jnp.ones(1), x[:-1]])
-            return relaxed_axial(beam, self.rest + amplitude * self.shapes @ coefficients)[1]
+            # the relaxation of ``configuration`` again (50 Newton steps over the axial DOFs, once
+            # per orbit: small against the flow's ~2 400 steps)
+            return _relaxed_axial(beam, self.rest + amplitude * self.shapes @ coefficients)[1]
         q0 = self.configuration(x, amplitude)
         energy = beam.elastic_energy(q0)
-        relaxed, converged = relaxed_axial(beam, q0)
+        relaxed, converged = _relaxed_axial(beam, q0)
         return converged & (energy - beam.elastic_energy(relaxed) <= FAMILY_AXIAL_EXCESS * energy)
 
     def guess(self, amplitude):
