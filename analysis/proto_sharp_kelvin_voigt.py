@@ -71,9 +71,10 @@ _TANGENT = _layout.NodalLayout.tangent_of
 
 
 def _damped_tangent_of(self, ke, c, h, exact=None):
-    # J = c M + (h/2 + β) K: the damping's β K(x_mid) in the Jacobian too (without it Newton failed
-    # at step 2 on 32 elements at ζ₁ = 1e-4, T₁/800, and on 16 at 3e-4, T₁/400); on the split element
-    # β times its condensed block, an approximation of the Jacobian only
+    # J = c M + (h/2 + β) K: the damping's β K(x_mid) in the Jacobian too (on the split element β
+    # times its condensed block, an approximation of the Jacobian only). Measured: with and without
+    # it the 32-element run at ζ₁ = 1e-4, T₁/800 fails at step 2 and the 16-element one at 3e-4,
+    # T₁/400 at step 23, alike; the 16-element T₁/800 run at 3e-4 moved by 1.6e-6
     return _TANGENT(self, ke * (1.0 + 2.0 * BETA["value"] / h), c, h, exact)
 
 
