@@ -21,8 +21,13 @@ linear mode-1 coordinate (bench_sharp.py's measures), the tip amplitude of the l
 nucleations, the steps, the wall time (compilation included: each row compiles), and per cycle
 of the tip (``dr.ring_down``) its amplitude and B_eff/B, to compare runs at equal amplitude.
 
+With ``--power 3`` the damping is C = β K(q_mid) M⁻¹ K(q_mid) instead, ζ(ω) = β ω³/2, set by ζ at
+ω = 60 ω₁ (Euler–Bernoulli mode 5): frequency-selective, mode 1 at (1/60)³ = 4.6e-6 of that and
+mode 2 at 1.1e-3 of it; in the residual only (two Hessian–vector products and a mass solve), not in
+the Jacobian (≤ 4e-2/(ωh) of the stiffness's part for a mode damped at ζ = 1e-2).
+
 Usage: python analysis/proto_sharp_kelvin_voigt.py [--elements 16] [--per-period 400 800 1600]
-    [--zeta 0 1e-4] [--periods 3.2]
+    [--zeta 0 1e-4] [--periods 3.2] [--power 1|3]
 """
 
 from __future__ import annotations
@@ -40,9 +45,13 @@ import dynelastica.resonance as dr
 from dynelastica import ImplicitMidpoint, mode_state
 from dynelastica._dynamics import implicit_sharp
 from dynelastica._dynamics import layout as _layout
+from dynelastica._dynamics.banded import BlockThomas
 
 _ORIGINAL = implicit_sharp._SharpAttempt.evaluate
-BETA = {"value": 0.0}  # ps; read when the step is traced (jax.clear_caches() between values)
+BETA = {
+    "value": 0.0
+}  # ps (power 1) or ps³ (power 3); read when the step is traced (jax.clear_caches() between values)
+POWER = {"value": 1}  # 1: C = β K (ζ ∝ ω); 3: C = β K M⁻¹ K (ζ ∝ ω³, the slow modes barely damped)
 
 
 def _damped_evaluate(self, x1):
@@ -55,8 +64,12 @@ def _damped_evaluate(self, x1):
     q_mid, dq = 0.5 * (self.q0 + q1), q1 - self.q0
     z_mid = 0.5 * (self.phase0.z + z1)
     grad_q = jax.grad(self._energy, 0)
-    _, k_dq = jax.jvp(lambda q: grad_q(q, z_mid), (q_mid,), (dq,))
-    r = res.r + layout.nodal(beta * k_dq) * layout.mask
+    stiffness = lambda v: jax.jvp(lambda q: grad_q(q, z_mid), (q_mid,), (v,))[1]  # noqa: E731
+    damping = stiffness(dq)
+    if POWER["value"] == 3:  # K M⁻¹ K Δq: the mass solve on the free DOFs (fixed rows identity)
+        solve = BlockThomas(layout.constrain(self.step.mass)).solve
+        damping = stiffness(layout.free(solve(layout.nodal(damping) * layout.mask)))
+    r = res.r + layout.nodal(beta * damping) * layout.mask
     merit = (
         res.merit
         - 0.5 * jnp.sum((res.r / self.step.weight) ** 2)
@@ -75,6 +88,8 @@ def _damped_tangent_of(self, ke, c, h, exact=None):
     # times its condensed block, an approximation of the Jacobian only). Measured: with and without
     # it the 32-element run at ζ₁ = 1e-4, T₁/800 fails at step 2 and the 16-element one at 3e-4,
     # T₁/400 at step 23, alike; the 16-element T₁/800 run at 3e-4 moved by 1.6e-6
+    if POWER["value"] != 1:  # β K M⁻¹ K left out of the Jacobian: ≤ 4e-2/(ωh) of (h/2) K for a mode
+        return _TANGENT(self, ke, c, h, exact)  # damped at ζ = 1e-2 (at ω₁: ~1e-8)
     return _TANGENT(self, ke * (1.0 + 2.0 * BETA["value"] / h), c, h, exact)
 
 
@@ -88,10 +103,22 @@ def main() -> None:
     parser.add_argument("--zeta", type=float, nargs="+", default=[0.0, 1e-4])
     parser.add_argument("--periods", type=float, default=3.2)
     parser.add_argument("--amplitude", type=float, default=25.0)
+    parser.add_argument(
+        "--power",
+        type=int,
+        choices=(1, 3),
+        default=1,
+        help="1: Kelvin–Voigt, ζ = ζ₁ ω/ω₁; 3: C = β K M⁻¹ K, ζ = ζ_ref (ω/ω_ref)³, ω_ref = 60 ω₁, ζ_ref = --zeta",
+    )
     args = parser.parse_args()
     print(
-        f"sharp ring-down, mode 1 from rest at {args.amplitude:g} nm, implicit, {args.periods:g} periods,"
-        " Kelvin–Voigt β = 2ζ₁/ω₁ on the sharp step (not booked: the audit is the energy it took)"
+        f"sharp ring-down, mode 1 from rest at {args.amplitude:g} nm, implicit, {args.periods:g} periods, "
+        + (
+            "Kelvin–Voigt β = 2ζ₁/ω₁"
+            if args.power == 1
+            else "C = β K M⁻¹ K, β = 2ζ/(60ω₁)³ (zeta1 column: ζ at 60 ω₁)"
+        )
+        + " on the sharp step (not booked: the audit is the energy it took)"
     )
     print(
         f"{'el':>3} {'T1/':>5} {'zeta1':>7} {'status':>9} {'B/B tip':>10} {'mode-1':>10} {'last A nm':>9}"
@@ -103,7 +130,9 @@ def main() -> None:
         omega1 = 2 * np.pi / period
         for per_period in args.per_period:
             for zeta in args.zeta:
-                BETA["value"] = 2 * zeta / omega1
+                POWER["value"] = args.power
+                # ζ(ω) = β ω^p / 2: ζ₁ at ω₁ (p = 1), ζ_ref at 60 ω₁ (p = 3)
+                BETA["value"] = 2 * zeta / omega1 if args.power == 1 else 2 * zeta / (60 * omega1) ** 3
                 jax.clear_caches()
                 start = time.perf_counter()
                 y0 = d.initial_state(system, mode_state(system.beam, 1, args.amplitude))
