@@ -24,7 +24,10 @@ of the tip (``dr.ring_down``) its amplitude and B_eff/B, to compare runs at equa
 With ``--power 3`` the damping is C = β K(q_mid) M⁻¹ K(q_mid) instead, ζ(ω) = β ω³/2, set by ζ at
 ω = 60 ω₁ (Euler–Bernoulli mode 5): frequency-selective, mode 1 at (1/60)³ = 4.6e-6 of that and
 mode 2 at 1.1e-3 of it; in the residual only (two Hessian–vector products and a mass solve), not in
-the Jacobian (≤ 4e-2/(ωh) of the stiffness's part for a mode damped at ζ = 1e-2).
+the Jacobian. Measured: that fails at the first step (16 elements, T₁/800, ζ = 1e-3 at 60 ω₁): the
+mesh's top modes are damped at ζ ∝ ω³ far beyond 1, where β K M⁻¹ K outweighs the Jacobian's
+(h/2) K. It needs its Jacobian, e.g. c M + (h/2) K + β K M⁻¹ K = β (K − r₁M) M⁻¹ (K − r₂M) with
+β r² + (h/2) r + c = 0 (two banded solves; the roots are complex once β > h²/(16c)); not done.
 
 Usage: python analysis/proto_sharp_kelvin_voigt.py [--elements 16] [--per-period 400 800 1600]
     [--zeta 0 1e-4] [--periods 3.2] [--power 1|3]
@@ -88,8 +91,8 @@ def _damped_tangent_of(self, ke, c, h, exact=None):
     # times its condensed block, an approximation of the Jacobian only). Measured: with and without
     # it the 32-element run at ζ₁ = 1e-4, T₁/800 fails at step 2 and the 16-element one at 3e-4,
     # T₁/400 at step 23, alike; the 16-element T₁/800 run at 3e-4 moved by 1.6e-6
-    if POWER["value"] != 1:  # β K M⁻¹ K left out of the Jacobian: ≤ 4e-2/(ωh) of (h/2) K for a mode
-        return _TANGENT(self, ke, c, h, exact)  # damped at ζ = 1e-2 (at ω₁: ~1e-8)
+    if POWER["value"] != 1:  # β K M⁻¹ K left out of the Jacobian (the module docstring: Newton
+        return _TANGENT(self, ke, c, h, exact)  # then fails at the first step)
     return _TANGENT(self, ke * (1.0 + 2.0 * BETA["value"] / h), c, h, exact)
 
 
