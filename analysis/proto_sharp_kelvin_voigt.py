@@ -23,11 +23,14 @@ of the tip (``dr.ring_down``) its amplitude and B_eff/B, to compare runs at equa
 
 With ``--power 3`` the damping is C = β K(q_mid) M⁻¹ K(q_mid) instead, ζ(ω) = β ω³/2, set by ζ at
 ω = 60 ω₁ (Euler–Bernoulli mode 5): frequency-selective, mode 1 at (1/60)³ = 4.6e-6 of that and
-mode 2 at 1.1e-3 of it; in the residual only (two Hessian–vector products and a mass solve), not in
-the Jacobian. Measured: that fails at the first step (16 elements, T₁/800, ζ = 1e-3 at 60 ω₁): the
-mesh's top modes are damped at ζ ∝ ω³ far beyond 1, where β K M⁻¹ K outweighs the Jacobian's
-(h/2) K. It needs its Jacobian, e.g. c M + (h/2) K + β K M⁻¹ K = β (K − r₁M) M⁻¹ (K − r₂M) with
-β r² + (h/2) r + c = 0 (two banded solves; the roots are complex once β > h²/(16c)); not done.
+mode 2 at 1.1e-3 of it, in the residual (two Hessian–vector products and a mass solve) and in the
+Jacobian: c M + (h/2) K + β K M⁻¹ K = β (K − r₁M) M⁻¹ (K − r₂M) with β r² + (h/2) r + c = 0, two
+banded solves from the library's element stiffnesses (``_damped_factorise``; the roots are complex,
+and the run fails, once β > h²/(16c)). Measured: without the Jacobian term the first step failed
+(16 elements, T₁/800, ζ = 1e-3 at 60 ω₁); with it a 4-element run completes (0.05 periods), but on
+16 elements Newton still diverges at the first step. Presumably the mesh's fastest modes, the axial
+ones too, are damped at ζ ∝ ω³ so far beyond 1 that the derivatives of K(q_mid) the Jacobian leaves
+out matter (not taken apart).
 
 Usage: python analysis/proto_sharp_kelvin_voigt.py [--elements 16] [--per-period 400 800 1600]
     [--zeta 0 1e-4] [--periods 3.2] [--power 1|3]
@@ -38,17 +41,19 @@ from __future__ import annotations
 import argparse
 import time
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 from bench_sharp import TUBE, _mode_1, _period, _stiffness_ratio
+from jaxtyping import Array
 
 import dynelastica as d
 import dynelastica.resonance as dr
 from dynelastica import ImplicitMidpoint, mode_state
 from dynelastica._dynamics import implicit_sharp
 from dynelastica._dynamics import layout as _layout
-from dynelastica._dynamics.banded import BlockThomas
+from dynelastica._dynamics.banded import FACTORISATIONS, BlockThomas
 
 _ORIGINAL = implicit_sharp._SharpAttempt.evaluate
 BETA = {
@@ -91,12 +96,66 @@ def _damped_tangent_of(self, ke, c, h, exact=None):
     # times its condensed block, an approximation of the Jacobian only). Measured: with and without
     # it the 32-element run at ζ₁ = 1e-4, T₁/800 fails at step 2 and the 16-element one at 3e-4,
     # T₁/400 at step 23, alike; the 16-element T₁/800 run at 3e-4 moved by 1.6e-6
-    if POWER["value"] != 1:  # β K M⁻¹ K left out of the Jacobian (the module docstring: Newton
-        return _TANGENT(self, ke, c, h, exact)  # then fails at the first step)
+    if POWER["value"] != 1:  # β K M⁻¹ K: its own factors (_damped_factorise)
+        return _TANGENT(self, ke, c, h, exact)
     return _TANGENT(self, ke * (1.0 + 2.0 * BETA["value"] / h), c, h, exact)
 
 
 _layout.NodalLayout.tangent_of = _damped_tangent_of
+
+
+class _Product(eqx.Module):
+    """J⁻¹ for J = c M + (h/2) K + β K M⁻¹ K = β (K − r₁M) M⁻¹ (K − r₂M), r₁, r₂ the roots of
+    β r² + (h/2) r + c = 0 (real while β ≤ h²/(16c)): two banded solves and a mass product."""
+
+    first: object
+    second: object
+    mass: object
+    mask: Array
+    beta: Array
+
+    def solve(self, rhs):
+        y = self.first.solve(rhs * self.mask)
+        return self.second.solve(self.mass.matvec(y) * self.mask) / self.beta
+
+
+_FACTORISE = implicit_sharp._SharpAttempt.factorise
+
+
+def _damped_factorise(self, x1, res):
+    """The library's factorisation, and for ``--power 3`` its banded factors replaced by those of
+    :class:`_Product`, built from the same element stiffnesses (the split element's condensed block
+    and couplings as the library forms them: ``_SharpAttempt.factorise`` calls ``tangent_of`` with
+    c + h g and h, which ``_capture`` records)."""
+    if POWER["value"] != 3:
+        return _FACTORISE(self, x1, res)
+    captured = {}
+
+    def _capture(layout, ke, c, h, exact=None):
+        captured.update(ke=ke, c=c, h=h, exact=exact)
+        return _TANGENT(layout, ke, c, h, exact)
+
+    _layout.NodalLayout.tangent_of = _capture
+    try:
+        factors = _FACTORISE(self, x1, res)
+    finally:
+        _layout.NodalLayout.tangent_of = _damped_tangent_of
+    layout, beta = self.step.layout, BETA["value"]
+    c, half = captured["c"], 0.5 * captured["h"]
+    root = jnp.sqrt(half**2 - 4.0 * beta * c)  # NaN where complex: the run then fails, saying so
+    r1, r2 = (-half + root) / (2 * beta), (-half - root) / (2 * beta)
+    # K − r M as tangent_of builds c' M + (h'/2) K: c' = −r, h' = 2
+    pieces = [
+        FACTORISATIONS[self.step.solver.linear_solver](
+            layout.constrain(_TANGENT(layout, captured["ke"], -r, 2.0, captured["exact"]))
+        )
+        for r in (r1, r2)
+    ]
+    product = _Product(pieces[0], pieces[1], self.step.mass, layout.mask, jnp.asarray(beta))
+    return eqx.tree_at(lambda f: f.factors, factors, product)
+
+
+implicit_sharp._SharpAttempt.factorise = _damped_factorise
 
 
 def main() -> None:
@@ -173,6 +232,8 @@ def main() -> None:
                     flush=True,
                 )
                 print(f"      cycles (tip amplitude nm : B_eff/B): {per_cycle}", flush=True)
+                if run.status.value != "complete":
+                    print(f"      {run.message[:300]}", flush=True)
 
 
 if __name__ == "__main__":
