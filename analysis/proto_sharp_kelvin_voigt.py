@@ -28,7 +28,8 @@ Jacobian: c M + (h/2) K + β K M⁻¹ K = β (K − r₁M) M⁻¹ (K − r₂M) 
 banded solves from the library's element stiffnesses (``_damped_factorise``; the roots are complex,
 and the run fails, once β > h²/(16c)). Measured: without the Jacobian term the first step failed
 (16 elements, T₁/800, ζ = 1e-3 at 60 ω₁); with it a 4-element run completes (0.05 periods), but on
-16 elements Newton still diverges at the first step. Presumably the mesh's fastest modes, the axial
+16 elements Newton still diverges at the first step (at step 3 with ζ = 1e-4 at 60 ω₁; on 8
+elements it runs at 1e-4 and fails at step 5 at 1e-3). Presumably the mesh's fastest modes, the axial
 ones too, are damped at ζ ∝ ω³ so far beyond 1 that the derivatives of K(q_mid) the Jacobian leaves
 out matter (not taken apart).
 
