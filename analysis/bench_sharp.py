@@ -128,7 +128,7 @@ def ramp(meshes, slowdowns=(1,), representations=("cells", "sharp")) -> None:
 def friction(durations, elements=12, representations=("cells", "sharp")) -> None:
     """The frictional cantilever cycle of analysis/kinetics_study.py (its scene and steps) with each
     representation: deviation from the static frictional loop, dissipation against its area."""
-    from kinetics_study import BENDING, audit, deviation, dissipation
+    from kinetics_study import audit, deviation, dissipation, static_loop_area
     from kinetics_study import run as cycle
 
     print(
@@ -144,9 +144,7 @@ def friction(durations, elements=12, representations=("cells", "sharp")) -> None
         if result.status.value != "complete":
             print(f"{duration:9.3g} {boundaries:>10} {result.status.value:>9} {result.message[:120]}")
             continue
-        area = float(BENDING.max_driving_force - BENDING.min_driving_force) * float(
-            np.max(result.static.rippled_length)
-        )
+        area = static_loop_area(result)
         e = deviation(result)
         print(
             f"{duration:9.3g} {boundaries:>10} {result.status.value:>9} {e[0]:9.3e} {e[1]:9.3e} "

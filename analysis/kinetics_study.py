@@ -94,6 +94,13 @@ def boundary_error(result):
     return abs(float(s_b) - float(np.asarray(result.static.rippled_length)[peak]))
 
 
+def static_loop_area(result):
+    """The static frictional loop's area (f_M − f_m) × max static rippled length, aJ."""
+    return float(BENDING.max_driving_force - BENDING.min_driving_force) * float(
+        np.max(result.static.rippled_length)
+    )
+
+
 def dissipation(result):
     return float(result.trajectory.outputs["phase_dissipated"][-1])
 
@@ -118,9 +125,7 @@ def mesh(duration, eta=1.0):
         for law, extra in (("frictional", ""), ("viscous", f"[kinetics]\neta = {eta}\n")):
             result, wall = run(law, duration, elements, 10, extra)
             e = deviation(result)
-            static_area = float(BENDING.max_driving_force - BENDING.min_driving_force) * float(
-                np.max(result.static.rippled_length)
-            )
+            static_area = static_loop_area(result)
             mesh_rows.append((elements, law, *e, dissipation(result), boundary_error(result)))
             print(
                 f"| {elements} | {law} | {e[0]:.3e} | {e[1]:.3e} | {mesh_rows[-1][-1]:.3f} | "
@@ -152,9 +157,7 @@ def speed(elements=24, duration=3.2e5, repeats=3):
     warm = float(np.median([run("frictional", duration, elements, 10)[1] for _ in range(repeats)]))
     steps = int(result.trajectory.steps)
     e = deviation(result)
-    area = float(BENDING.max_driving_force - BENDING.min_driving_force) * float(
-        np.max(result.static.rippled_length)
-    )
+    area = static_loop_area(result)
     print(
         f"| {first:.1f} | {warm:.1f} | {first - warm:.1f} | {steps} | 0 (fixed steps) | {1e6 * warm / steps:.0f} | "
         f"{e[0]:.3e} | {e[1]:.3e} | {dissipation(result) / area:.4f} |"
@@ -201,9 +204,7 @@ def main() -> None:
         result, first = run("frictional", duration, n, 10)
         _, warm = run("frictional", duration, n, 10)
         if static_area is None:
-            static_area = float(BENDING.max_driving_force - BENDING.min_driving_force) * float(
-                np.max(result.static.rippled_length)
-            )
+            static_area = static_loop_area(result)
         e = deviation(result)
         ratio = dissipation(result) / static_area
         fr_rows.append((duration, *e, ratio))

@@ -40,8 +40,8 @@ from dynelastica import LoadPath
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from kinetics_study import BENDING, dissipation  # noqa: E402
 from kinetics_study import deviation as friction_deviation  # noqa: E402
+from kinetics_study import dissipation, static_loop_area  # noqa: E402
 from kinetics_study import run as friction_cycle  # noqa: E402
 from rate_limit import _vertices, errors  # noqa: E402
 
@@ -107,9 +107,7 @@ def friction(duration, meshes) -> None:
             result, _ = friction_cycle("frictional", duration, n, 10, boundaries=boundaries)
             status = str(result.status.value)
             if status == "complete":
-                area = float(BENDING.max_driving_force - BENDING.min_driving_force) * float(
-                    np.max(result.static.rippled_length)
-                )
+                area = static_loop_area(result)
                 e, ratio = friction_deviation(result), dissipation(result) / area
             else:
                 e, ratio = (np.nan, np.nan), np.nan
