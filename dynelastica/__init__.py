@@ -82,6 +82,7 @@ _EXPORTS: dict[str, str] = {
     "VelocityVerlet": "_dynamics.verlet",
     "ImplicitMidpoint": "_dynamics.implicit",
     "solver_from_name": "_dynamics.solvers",
+    "reuses_newton_matrix": "_dynamics.solvers",
     "default_step": "_dynamics.solvers",
     "choose_solver": "_dynamics.solvers",
     "SolverChoice": "_dynamics.solvers",

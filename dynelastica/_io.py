@@ -98,8 +98,8 @@ def _write_time_series(f: h5py.File, result) -> h5py.Dataset:
             "phase_dissipated",
             out["phase_dissipated"],
             "aJ",
-            "dissipated by the sharp boundary (f Δs_b at a frictional threshold) and released by its"
-            " moves on and off mesh nodes, included in dissipated",
+            "dissipated by the sharp boundary (f Δs_b at a frictional threshold, φ(ṡ) Δs_b under a"
+            " drag) and released by its moves on and off mesh nodes, included in dissipated",
             (time,),
         )
     return time

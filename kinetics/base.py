@@ -27,10 +27,13 @@ new file (docs/kinetics.md has an example).
 from __future__ import annotations
 
 import abc
+import functools
 from typing import TYPE_CHECKING, ClassVar
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
+import numpy as np
 
 if TYPE_CHECKING:  # no runtime import: dynelastica imports this package while it initialises
     from dynelastica._bending.base import AbstractBendingLaw
@@ -104,3 +107,27 @@ class AbstractRateDependentLaw(AbstractKineticLaw):
     """Marker: a finite mobility ṡ = v(f); the phase state evolves with it (docs/kinetics.md)."""
 
     has_phase_state: ClassVar[bool] = True
+
+    def dissipation_potential(self, velocity, bending):
+        """Ψ(ṡ) = ∫₀^ṡ φ(v) dv, aJ/(nm·ps): the potential of the drag, Ψ' = φ (a sharp boundary's
+        step, dynelastica/_dynamics/implicit_sharp.py). This default integrates :meth:`drag` by
+        Gauss–Legendre quadrature (its value, used only to compare trial steps), with the derivative
+        φ itself, exact; a law with a closed form overrides it."""
+        return _drag_potential(lambda v: self.drag(v, bending), jnp.asarray(velocity, dtype=float))
+
+
+#: Gauss–Legendre nodes and weights on [0, 1], for the default dissipation potential
+_LEGENDRE = np.polynomial.legendre.leggauss(16)
+_NODES, _WEIGHTS = 0.5 * (_LEGENDRE[0] + 1.0), 0.5 * _LEGENDRE[1]
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(0,))
+def _drag_potential(drag, v):
+    nodes = jnp.asarray(_NODES).reshape((-1,) + (1,) * v.ndim)
+    return v * jnp.tensordot(jnp.asarray(_WEIGHTS), drag(nodes * v), axes=1)
+
+
+@_drag_potential.defjvp
+def _drag_potential_jvp(drag, primals, tangents):
+    (v,), (dv,) = primals, tangents
+    return _drag_potential(drag, v), drag(v) * dv

@@ -39,3 +39,7 @@ class PowerLaw(AbstractRateDependentLaw):
     def drag(self, velocity, bending):
         v = jnp.asarray(velocity, dtype=float)
         return jnp.sign(v) * self.eta * jnp.abs(v) ** self.exponent
+
+    def dissipation_potential(self, velocity, bending):
+        v = jnp.asarray(velocity, dtype=float)
+        return self.eta * jnp.abs(v) ** (self.exponent + 1.0) / (self.exponent + 1.0)

@@ -58,3 +58,8 @@ class Viscous(AbstractRateDependentLaw):
         f_retreat, f_advance = self.static_driving_forces(bending)
         v = jnp.asarray(velocity, dtype=float)
         return jnp.where(v > 0, f_advance, f_retreat) + self.eta * v
+
+    def dissipation_potential(self, velocity, bending):
+        f_retreat, f_advance = self.static_driving_forces(bending)
+        v = jnp.asarray(velocity, dtype=float)
+        return jnp.where(v > 0, f_advance, f_retreat) * v + 0.5 * self.eta * v**2

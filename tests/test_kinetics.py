@@ -51,6 +51,26 @@ def test_every_law_is_admissible(law):
         np.testing.assert_allclose(law.drag(speed, BENDING)[moving], f[moving], rtol=1e-8, atol=1e-9)
 
 
+@pytest.mark.parametrize(
+    "law",
+    [law for law in catalogue() if isinstance(law, kinetics.AbstractRateDependentLaw)],
+    ids=lambda law: type(law).__name__,
+)
+def test_the_dissipation_potential_is_the_drag_s_integral(law):
+    """Ψ(0) = 0, Ψ' = φ away from ṡ = 0 (exact: the closed forms, or the default quadrature's own
+    derivative rule), and Ψ against a fine trapezoidal integral of φ (the default: 16 Gauss points)."""
+    v = jnp.linspace(-1.5, 1.5, 31)
+    v = v[v != 0]
+    psi = lambda s: law.dissipation_potential(s, BENDING)  # noqa: E731
+    assert float(psi(0.0)) == 0.0
+    np.testing.assert_allclose(jax.vmap(jax.grad(psi))(v), law.drag(v, BENDING), rtol=1e-12, atol=1e-12)
+    for s in (-1.5, 0.7):
+        grid = jnp.linspace(0.0, s, 20001)
+        drag = law.drag(grid, BENDING).at[0].set(law.drag(grid[1] * 1e-9, BENDING))  # φ(0⁺ sign s)
+        integral = float(jnp.sum(0.5 * (drag[1:] + drag[:-1]) * jnp.diff(grid)))
+        assert float(psi(s)) == pytest.approx(integral, rel=1e-6, abs=1e-9)
+
+
 def test_viscous_limits_and_bad_input():
     law = kinetics.Viscous(2.0, "frictional")
     assert float(law.velocity(0.5 * float(BENDING.max_driving_force), BENDING)) == 0.0  # sticks inside

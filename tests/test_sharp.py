@@ -171,8 +171,8 @@ def test_a_sharp_frictional_boundary_is_pinned_after_the_peak_and_books_what_it_
 
 
 def test_sharp_boundaries_are_refused_where_they_are_not_implemented():
-    with pytest.raises(d.DynelasticaError, match="energetic and frictional laws"):
-        d.dynamic_beam(TUBE, "viscous", 200.0, 4, boundaries="sharp", parameters={"eta": 1.0})
+    with pytest.raises(d.DynelasticaError, match="phase-transforming"):
+        d.dynamic_beam(TUBE, "harmonic", 200.0, 4, boundaries="sharp")
     with pytest.raises(d.DynelasticaError, match="own threshold"):
         d.dynamic_beam(TUBE, "frictional", 200.0, 4, boundaries="sharp", nucleation="well-destruction")
     with pytest.raises(d.DynelasticaError, match="must be"):

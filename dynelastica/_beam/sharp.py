@@ -1,4 +1,4 @@
-"""A sharp phase boundary for the energetic law: one element split at the boundary (docs/dynamics.md §1.1).
+"""A sharp phase boundary: one element split at the boundary (docs/dynamics.md §1.1).
 
 The relaxed energy w** sampled at Gauss points (the cell representation) knows a boundary only to
 a Gauss cell. Across a boundary the moment is continuous and the curvature jumps (κ₁ → κ₂) and so
@@ -26,7 +26,8 @@ set of unknowns of the Newton iteration next to q1 (dynelastica/_dynamics/implic
 Scope of this first version (issue 13): one boundary, its rippled side towards s = 0 (a cantilever
 rippling from its clamp: the mode-1 ring-down, the tip and side loads of the default scenes); no
 Maxwell-plateau mixtures. The frictional law's boundary moves at its thresholds (``place``'s
-``force``, the step's return mapping in dynelastica/_dynamics/implicit_sharp.py). The boundary
+``force``, the step's return mapping in dynelastica/_dynamics/implicit_sharp.py), a rate-dependent
+law's by its drag (``place``'s ``potential``, the same module). The boundary
 always exists: at s = 0 it waits at ξ = X_MIN.
 :func:`boundary_events` moves the boundary across nodes after a step, and books the energy of
 each such move.
@@ -59,18 +60,25 @@ class SharpBoundary(eqx.Module):
         element: the element that holds it; the elements before it are rippled, those after smooth.
         z: (ξ, u_t, u_n, v) of its internal node (module docstring); the boundary is at
             s_b = (element + ξ) h.
+        speed: nm/ps, the boundary's mean speed over the last step, and ``step`` (ps) that step's
+            size (0: none yet): a rate-dependent law's two-step rule (BDF2,
+            dynelastica/_dynamics/implicit_sharp.py); carried unchanged by the other laws.
     """
 
     active: Array
     element: Array
     z: Array
+    speed: Array
+    step: Array
 
-    def __init__(self, active, element, z):
+    def __init__(self, active, element, z, speed=0.0, step=0.0):
         # stored as floats: diffrax interpolates the state linearly between steps for its saves;
         # read back by rounding (``on``, ``index``)
         self.active = jnp.asarray(active, dtype=float)
         self.element = jnp.asarray(element, dtype=float)
         self.z = jnp.asarray(z, dtype=float)
+        self.speed = jnp.asarray(speed, dtype=float)
+        self.step = jnp.asarray(step, dtype=float)
 
     @property
     def on(self):
@@ -223,7 +231,7 @@ def between_steps(beam, q, boundary: SharpBoundary, hold: bool = False) -> Sharp
         return place(beam, dofs, jnp.zeros(4).at[0].set(xi), hold=hold)[0]
 
     z = jax.lax.cond(crossing, placed, lambda z: z, boundary.z)
-    return SharpBoundary(boundary.active, element, z)
+    return SharpBoundary(boundary.active, element, z, boundary.speed, boundary.step)
 
 
 def position(beam, q, boundary: SharpBoundary):
@@ -248,16 +256,22 @@ def saddle_free_step(g, hess, free):
     return -scale * (vec @ ((vec.T @ (scale * g)) / lam)), g
 
 
-def place(beam, dofs, z0, hold=False, force=None):
+def _placed_energy(beam, dofs, force, potential):
+    """What :func:`place` minimises over z: U of the split element, + f x_b or + Φ(ξ)."""
+    if potential is not None:
+        return lambda z: split_energy(beam, dofs, z) + potential(z[0])
+    if force is None:  # the energetic law (no term at all: its numbers as before the frictional law)
+        return lambda z: split_energy(beam, dofs, z)
+    return lambda z: split_energy(beam, dofs, z) + (beam.mesh.element_length * force) * z[0]
+
+
+def place(beam, dofs, z0, hold=False, force=None, potential=None):
     """The least energy of the split element over z at fixed nodes, ξ in [X_MIN, 1 − X_MIN] (held at
     a bound the energy pushes it against; held where it is, the internal node alone placed, with
     ``hold``): (z, converged). With a driving ``force`` f (aJ/nm) the least of U + f x_b: where the
-    boundary moves at f (a frictional threshold), −∂U/∂s_b = f."""
-    h = beam.mesh.element_length
-    if force is None:  # the energetic law (no term at all: its numbers as before the frictional law)
-        energy = lambda z: split_energy(beam, dofs, z)  # noqa: E731
-    else:
-        energy = lambda z: split_energy(beam, dofs, z) + (h * force) * z[0]  # noqa: E731
+    boundary moves at f (a frictional threshold), −∂U/∂s_b = f. With a ``potential`` Φ(ξ) (aJ, a
+    function of ξ alone) the least of U + Φ: a rate-dependent law's step, −∂U/∂s_b = Φ'(ξ)/h."""
+    energy = _placed_energy(beam, dofs, force, potential)
     value_and_grad = jax.value_and_grad(energy)
     lo, hi = X_MIN, 1.0 - X_MIN
 
@@ -267,6 +281,11 @@ def place(beam, dofs, z0, hold=False, force=None):
         (e, g), (_, hess) = jax.vmap(
             lambda t: jax.jvp(value_and_grad, (z,), (t,)), out_axes=((None, None), 0)
         )(jnp.eye(4))
+        if potential is not None:  # a drag φ ∝ |ṡ|^n, n < 1, is infinitely stiff at ṡ = 0: ξ a tiny step
+            bad = ~jnp.isfinite(hess)
+            hess = jnp.where(bad, 0.0, hess)
+            stiff = 1e6 * jnp.maximum(jnp.max(jnp.abs(jnp.diag(hess))), 1.0)
+            hess = hess.at[0, 0].add(jnp.where(jnp.any(bad), stiff, 0.0))
         return e, g, hess
 
     def body(state):
@@ -347,14 +366,16 @@ def boundary_events(beam, q, boundary: SharpBoundary, thresholds=(0.0, 0.0)):
         # the driving force in the next element beyond the threshold of the move
         pull = driving_force(beam, dofs, z)
         moves = jnp.where(up, pull > thresholds[1], pull < thresholds[0])
-        new = SharpBoundary(boundary.active, jnp.where(moves, k1, k), jnp.where(moves, z, z1))
+        new = SharpBoundary(
+            boundary.active, jnp.where(moves, k1, k), jnp.where(moves, z, z1), boundary.speed, boundary.step
+        )
         return new.element, new.z, sharp_energy(beam, q, boundary) - sharp_energy(beam, q, new)
 
     # only a crossing places and books (a cond: measured, 8 elements, ~10 % of a step's time otherwise)
     k1, z, released = jax.lax.cond(
         up | down, cross, lambda z: (k.astype(float), z1, jnp.zeros((), z.dtype)), z
     )
-    return SharpBoundary(boundary.active, k1, z), released
+    return SharpBoundary(boundary.active, k1, z, boundary.speed, boundary.step), released
 
 
 def initial_boundary(beam, q):

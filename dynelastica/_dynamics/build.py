@@ -102,9 +102,10 @@ def dynamic_beam(
         damping: γ, mass-proportional damping rate, 1/ps (ζ_n = γ/(2ω_n)).
         parameters: the law's constructor arguments (the scene's ``[kinetics]`` table).
         nucleation: nucleation criterion of a law with a phase state (default: the law's own).
-        boundaries: ``"cells"`` (default) or ``"sharp"``: the phase boundary of the energetic or
-            frictional law held by splitting the element that holds it (:class:`MechanicalSystem`; implicit
-            solver only; a first version, docs/dynamics.md §1.3).
+        boundaries: ``"cells"`` (default) or ``"sharp"``: the phase boundary of the energetic,
+            frictional or a threshold-free rate-dependent law held by splitting the element that
+            holds it (:class:`MechanicalSystem`; implicit solver only; a first version,
+            docs/dynamics.md §1.1).
     """
     phase = law_kinetics(law, parameters, nucleation)
     beam = beam_of(tube, law, length, elements, support=support, phase_state=phase is not None)

@@ -26,6 +26,19 @@ c M_e + (h/2)(K_qq(x_mid) − K_qz(x_mid) K_zz(x1)⁻¹ K_zq(x1)) (not symmetric
 modulus as the other elements' blocks: measured, the modulus there left Newton's linearisation 43 %
 off and its convergence linear), J stays block tridiagonal (O(N)), and the 12×12 Hessians of that
 element at x_mid and x1 are the extra pieces of an iteration.
+
+A rate-dependent law's boundary (viscous, power law, user laws: a drag φ continuous through
+φ(0) = 0) moves by f1 = φ(ṡ1) at the step's end, with ṡ1 the BDF2 speed a Δs/Δt − b ṡ_last
+(:meth:`_SharpAttempt._bdf2`; ṡ_last, the last step's mean speed, rides in the boundary's state).
+In z that is the least of U + Φ with Φ = (Δt/a) Ψ(ṡ1), Ψ' = φ (the law's dissipation potential):
+the same placement and condensation as above, Φ'' added to K_zz. It books D = φ(Δs/Δt) Δs (second
+order). Measured, 6-element viscous cycle, η = 30 aJ·ps/nm²: inside the clamp element the rippled
+length converges at order 2 in Δt with BDF2; backward Euler (f1 = φ(Δs/Δt)) gave order 1 and an
+error 5–23× larger (Δt = 31 … 8 ps). The trapezoidal rule ½(f0 + f1) = φ(Δs/Δt), second order too, is only
+A-stable: as η → 0 its f1 = 2φ − f0 need not tend to the energetic law's f1 = 0 (BDF2's does), and
+at η = 0.003 its rippled length was 0.51 nm from the energetic boundary's, against 0.30 nm. A
+boundary the step leaves on its element's end is carried on into the next element at fixed q1 by
+the rest of the rule (:meth:`_SharpAttempt._carried_on`), the energy that move releases booked.
 """
 
 from __future__ import annotations
@@ -34,6 +47,8 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 from jaxtyping import Array
+
+from kinetics import AbstractRateIndependentLaw
 
 from .._beam.sharp import (
     X_MIN,
@@ -99,6 +114,44 @@ class _SharpAttempt(_Attempt):
     target: Array = 0.0  # aJ/nm: the driving force at which the boundary moves in this attempt
     pinned: Array = False  # ξ held at ξ0 (the internal node still free)
 
+    def _rate_law(self):
+        """The kinetic law where it is rate dependent (its boundary moves at ṡ = v(f)), else None."""
+        kinetics = self.step.system.kinetics
+        if kinetics is None or isinstance(kinetics.law, AbstractRateIndependentLaw):
+            return None
+        return kinetics.law
+
+    def _speed(self, xi1):
+        """ṡ = h (ξ1 − ξ0)/Δt, nm/ps, the boundary's mean speed over the step (in its element)."""
+        return self.step.system.beam.mesh.element_length * (xi1 - self.phase0.z[0]) / self.h
+
+    def _bdf2(self):
+        """(a, b) of the speed at the step's end, ṡ1 = a Δs/Δt − b ṡ_last (BDF2 with the step ratio
+        ω = Δt/Δt_last: a = (1 + 2ω)/(1 + ω), b = ω/(1 + ω); backward Euler, a = 1 and b = 0,
+        without a last step)."""
+        last = self.phase0.step
+        omega = jnp.where(last > 0, self.h / jnp.where(last > 0, last, 1.0), 0.0)
+        return (1.0 + 2.0 * omega) / (1.0 + omega), omega / (1.0 + omega)
+
+    def _drag_potential_of_move(self, moved):
+        """Φ, aJ, of a move of ``moved`` nm over the step: (Δt/a) Ψ(ṡ1), so that Φ' = φ(ṡ1) per nm
+        and the least of U + Φ at q1 holds the law's f1 = φ(ṡ1) (module docstring)."""
+        law, bending = self._rate_law(), self.step.system.beam.bending
+        a, b = self._bdf2()
+        return (self.h / a) * law.dissipation_potential(a * moved / self.h - b * self.phase0.speed, bending)
+
+    def _drag_potential(self, xi1):
+        """Φ(ξ1), aJ: :meth:`_drag_potential_of_move` of the move in the element."""
+        return self._drag_potential_of_move(
+            self.step.system.beam.mesh.element_length * (xi1 - self.phase0.z[0])
+        )
+
+    def _drag_dissipation(self, xi1):
+        """D = φ(ṡ) h (ξ1 − ξ0), aJ: the dissipation f ṡ Δt of the move at f = φ(ṡ) (≥ 0)."""
+        law, bending = self._rate_law(), self.step.system.beam.bending
+        length = self.step.system.beam.mesh.element_length
+        return law.drag(self._speed(xi1), bending) * length * (xi1 - self.phase0.z[0])
+
     def _energy(self, q, z):
         b = self.phase0
         return sharp_energy(self.step.system.beam, q, SharpBoundary(b.active, b.element, z))
@@ -115,6 +168,8 @@ class _SharpAttempt(_Attempt):
         dofs = element_dofs(beam, q1, b.index)
         if self.step.system.kinetics is None:  # the energetic law: f = 0, ξ free
             z1, _ = place(beam, dofs, _clip(guess))
+        elif self._rate_law() is not None:  # ṡ by the drag: the least of U + Φ(ξ)
+            z1, _ = place(beam, dofs, _clip(guess), potential=self._drag_potential)
         else:
             guess = jnp.where(self.pinned, guess.at[0].set(b.z[0]), guess)
             z1, _ = place(beam, dofs, _clip(guess), hold=self.pinned, force=self.target)
@@ -122,6 +177,8 @@ class _SharpAttempt(_Attempt):
 
     def dissipation(self, x1):
         """The energy the boundary's move dissipated, f (ξ1 − ξ0) h, aJ (0 at f = 0 or pinned)."""
+        if self._rate_law() is not None:
+            return jnp.where(self.phase0.on, self._drag_dissipation(x1[1][0]), 0.0)
         h = self.step.system.beam.mesh.element_length
         return jnp.where(self.pinned, 0.0, self.target * h * (x1[1][0] - self.phase0.z[0]))
 
@@ -136,6 +193,11 @@ class _SharpAttempt(_Attempt):
         if kinetics is None:  # the energetic law: f = 0, ξ free
             return _newton(self, self.start(predictor)), jnp.zeros(())
         beam, b = self.step.system.beam, self.phase0
+        if self._rate_law() is not None:  # ṡ by the drag, continuous through 0: one pass
+            out = _newton(self, self.start(predictor))
+            (q1, z1), dissipated = out[0], self.dissipation(out[0])
+            element, z1, moved, released = self._carried_on(q1, z1)
+            return (((q1, z1, element, moved / self.h), *out[1:])), dissipated + released
         f_m, f_M = self.step.system.boundary_thresholds()
 
         def attempt(pinned, target):
@@ -160,9 +222,41 @@ class _SharpAttempt(_Attempt):
         _, pinned, target, out, _ = jax.lax.while_loop(lambda c: c[0], solved, carry)
         return out, attempt(pinned, target).dissipation(out[0])
 
+    def _carried_on(self, q1, z1):
+        """A rate-dependent boundary the step left on its element's end, moved on into the next
+        element at fixed q1 by the rest of its rule (the Φ of the whole step's move): (element, z1,
+        nm moved over the step, energy released aJ, booked). Measured, 6-element viscous cycle (η = 30 aJ·ps/nm²),
+        without this (and with the trapezoidal rule of the time): the boundary waited on the node
+        for the rest of the step, and its lag made the rippled length first order in Δt from the
+        first crossing on (0.121 → 0.059 nm from Δt = 15.6 → 7.8 ps, 2e-3 → 5e-4 nm before it)."""
+        beam, b = self.step.system.beam, self.phase0
+        k, xi, length = b.index, z1[0], beam.mesh.element_length
+        up = (xi >= 1.0 - X_MIN) & (k < beam.mesh.elements - 1)
+        down = (xi <= X_MIN) & (k > 0)
+        k1 = k + up.astype(int) - down.astype(int)
+        entry = jnp.where(up, X_MIN, 1.0 - X_MIN)
+        before = self._speed(xi) * self.h  # nm moved in the old element
+
+        def potential(xi_new):  # Φ of the whole step's move
+            return self._drag_potential_of_move(before + length * (xi_new - entry))
+
+        def cross(_):
+            dofs = element_dofs(beam, q1, k1)
+            z = place(beam, dofs, jnp.array([0.0, 0.0, 0.0, 0.0]).at[0].set(entry), hold=True)[0]
+            z = place(beam, dofs, z, potential=potential)[0]
+            old, new = SharpBoundary(b.active, b.element, z1), SharpBoundary(b.active, k1, z)
+            released = sharp_energy(beam, q1, old) - sharp_energy(beam, q1, new)
+            return k1.astype(float), z, before + length * (z[0] - entry), released
+
+        zero = jnp.zeros((), z1.dtype)
+        return jax.lax.cond(b.on & (up | down), cross, lambda _: (b.element, z1, before, zero), None)
+
     def split(self, x):
+        # x = (q1, z1), or (q1, z1, element, mean speed) for a rate-dependent law's boundary
         b = self.phase0
-        return x[0], SharpBoundary(b.active, b.element, x[1])
+        if len(x) > 2:
+            return x[0], SharpBoundary(b.active, x[2], x[1], x[3], self.h)
+        return x[0], SharpBoundary(b.active, b.element, x[1], b.speed, b.step)
 
     def advance(self, x, alpha, delta):
         # q1 by the Newton update, z1 at the least energy at the new q1 (:meth:`_placed`) from the
@@ -205,18 +299,29 @@ class _SharpAttempt(_Attempt):
         # a boundary moving at a driving force f dissipates f Δs_b: U1 + D in the energy balance, and
         # R_z = ∂(U1 + D)/∂z1 (ξ: f = −∂U/∂s_b); 0 for the energetic law and a pinned boundary
         length = system.beam.mesh.element_length
-        thresholds = system.kinetics is not None  # (trace time: the energetic law's graph unchanged)
+        rate_law = self._rate_law() is not None
+        thresholds = (
+            system.kinetics is not None and not rate_law
+        )  # (trace time: the energetic graph unchanged)
+        du1_dz = rz  # ∂(U1 + D)/∂z1
         if thresholds:
             pull = jnp.where(self.pinned, 0.0, self.target * length)
             rz = rz.at[0].add(pull)
+            du1_dz = rz
             u1 = u1 + pull * (z1[0] - z0[0])
+        if rate_law:  # R_z = ∂(U1 + Φ)/∂z1, and D(ξ1) booked; D' = h (φ + ṡ φ'), 0 · ∞ → 0 at ṡ = 0
+            du1_dz = rz.at[0].add(
+                jnp.nan_to_num(jax.grad(self._drag_dissipation)(z1[0]), posinf=0.0, neginf=0.0)
+            )
+            rz = rz.at[0].add(jax.grad(self._drag_potential)(z1[0]))
+            u1 = u1 + self._drag_dissipation(z1[0])
         m_dq = layout.free(mass.matvec(layout.nodal(dq)))
         norm2 = m_dq @ dq
         positive = norm2 > 0
         inverse_norm2 = jnp.where(positive, 1.0 / jnp.where(positive, norm2, 1.0), 0.0)
         g = (u1 - self.u0 - grad_q @ dq) * inverse_norm2
         dg = (grad_q1 - grad_q - 0.5 * k_dq - 2.0 * g * m_dq) * inverse_norm2
-        dg_z = (rz - 0.5 * kz_dq) * inverse_norm2
+        dg_z = (du1_dz - 0.5 * kz_dq) * inverse_norm2
         internal = -grad_q
         free = _held(z1, rz)
         if thresholds:
@@ -242,7 +347,12 @@ class _SharpAttempt(_Attempt):
         # the q rows see z_mid = (z0 + z1)/2 at q_mid, the z rows z1 at q1
         mid, end = jax.vmap(local)(jnp.stack([q_mid, q1]), jnp.stack([0.5 * (b.z + z1), z1]))
         free = res.free
-        k_zz = end[8:, 8:] * (free[:, None] * free[None, :])
+        k_zz = end[8:, 8:]
+        if self._rate_law() is not None:  # + Φ''(ξ1) = a h² φ'(ṡ1)/Δt (∞ at ṡ1 = 0 for φ ∝ |ṡ|^n, n < 1)
+            curvature = jax.grad(jax.grad(self._drag_potential))(z1[0])
+            big = 1e12 * jnp.maximum(jnp.abs(k_zz[0, 0]), 1.0)
+            k_zz = k_zz.at[0, 0].add(jnp.minimum(jnp.nan_to_num(curvature, nan=big, posinf=big), big))
+        k_zz = k_zz * (free[:, None] * free[None, :])
         k_zz = k_zz + jnp.diag((1.0 - free) * jnp.maximum(jnp.abs(jnp.diag(end[8:, 8:])), 1.0))
         inverse = _scaled_inverse(jnp.where(b.on, k_zz, jnp.eye(4)))
         k_qz = jnp.where(b.on, mid[:8, 8:] * free[None, :], 0.0)

@@ -9,6 +9,8 @@ import diffrax
 import jax
 import numpy as np
 
+from kinetics import AbstractRateDependentLaw
+
 from .._beam.modal import modal_analysis
 from .._errors import DynelasticaError
 from .implicit import ImplicitMidpoint
@@ -43,7 +45,8 @@ def solver_from_name(name: str, *, phase_state: bool = False, rtol: float = 1e-8
     there the energy at fixed λ has no Maxwell plateau, and reuse gave the same runs 1.3–1.7× faster
     (measured: frictional cantilever cycle, 24 el., 3.2e5 ps, 15.8 → 9.2 s warm; three-point
     frictional and viscous, 2e4 ps, 11.6 → 7.8 s and 13.9 → 9.9 s; forces and dissipation equal to
-    2e-6). The adaptive solvers get a PID controller with ``rtol``, ``atol``.
+    2e-6). A scene passes :func:`reuses_newton_matrix` of its system as ``phase_state``. The
+    adaptive solvers get a PID controller with ``rtol``, ``atol``.
     """
     cls = SOLVERS.get(name)
     if cls is None:
@@ -53,6 +56,19 @@ def solver_from_name(name: str, *, phase_state: bool = False, rtol: float = 1e-8
     if carries_phase_state(cls):
         return cls(), None
     return cls(), diffrax.PIDController(rtol=rtol, atol=atol)
+
+
+def reuses_newton_matrix(system: MechanicalSystem) -> bool:
+    """Whether :func:`solver_from_name`'s implicit solver should reuse its Newton matrix on
+    ``system`` (its ``phase_state``): where a phase state is carried, except by a sharp boundary of a
+    rate-dependent law. That boundary books D = φ(ṡ) Δs, which is not stationary in ξ, so the
+    discrete gradient feels ξ at first order and a Newton iteration that contracts only linearly
+    leaves the energy audit drifting (measured, 6-element viscous cycle, η = 30 aJ·ps/nm², Δt =
+    15.6 ps: 3.6e-7 aJ a step with reuse, 6.6e-9 of the energy over the run; 1.8e-10 aJ over the
+    run with the matrix rebuilt at every iteration)."""
+    if system.kinetics is None:
+        return False
+    return not (system.boundaries == "sharp" and isinstance(system.kinetics.law, AbstractRateDependentLaw))
 
 
 def lowest_frequency(system: MechanicalSystem) -> float:

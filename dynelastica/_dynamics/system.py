@@ -23,6 +23,7 @@ import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 from diffrax._term import WrapTerm  # not re-exported; needed to unwrap our own term
 from jaxtyping import Array, Float
 
@@ -68,8 +69,9 @@ class MechanicalSystem(eqx.Module):
             of the block-tridiagonal M) solves instead.
         kinetics: the phase kinetics (law + nucleation) of a law with a phase state, else None.
         boundaries: ``"cells"`` (default: the phases at the Gauss points) or ``"sharp"`` (the
-            energetic and frictional laws: a boundary inside an element is held by splitting that
-            element, dynelastica/_beam/sharp.py; the implicit solver only; a first version, issue 13).
+            energetic and frictional laws and the rate-dependent laws without thresholds: a
+            boundary inside an element is held by splitting that element,
+            dynelastica/_beam/sharp.py; the implicit solver only; a first version, issue 13).
     """
 
     beam: Beam
@@ -190,23 +192,28 @@ def _initial_boundary(beam, q):
 
 def _check_sharp(beam, kinetics) -> None:
     """A DynelasticaError unless a sharp boundary is implemented for this beam and law: the
-    energetic law (the relaxed phase-transforming beam) and the rate-independent frictional law
-    with its own nucleation thresholds."""
+    energetic law (the relaxed phase-transforming beam), the rate-independent frictional law, and
+    the rate-dependent laws without thresholds (a drag φ(ṡ) continuous through φ(0) = 0: viscous
+    with ``thresholds = "none"``, power law, user laws), each with its own nucleation threshold."""
     if not isinstance(beam.bending, PhaseTransformingBending):
         raise DynelasticaError('dynamics.boundaries = "sharp" needs a phase-transforming bending law')
     if kinetics is None:
         if beam.relaxed:
             return
         raise DynelasticaError('dynamics.boundaries = "sharp" needs the relaxed beam for the energetic law')
-    if not isinstance(kinetics.law, AbstractRateIndependentLaw):
-        raise DynelasticaError(
-            'dynamics.boundaries = "sharp" is implemented for the energetic and frictional laws (rate '
-            f"independent); {type(kinetics.law).__name__} keeps the cells"
-        )
     if not isinstance(kinetics.nucleation, LawNucleation):
         raise DynelasticaError(
             'dynamics.boundaries = "sharp" nucleates at the clamp at the law\'s own threshold; '
             f"nucleation = {type(kinetics.nucleation).__name__} needs the cells"
+        )
+    if isinstance(kinetics.law, AbstractRateIndependentLaw):
+        return
+    thresholds = kinetics.law.static_driving_forces(beam.bending)
+    if not any(isinstance(f, jax.core.Tracer) for f in thresholds) and np.any(np.asarray(thresholds) != 0):
+        raise DynelasticaError(
+            'dynamics.boundaries = "sharp" takes a rate-dependent law without thresholds (f_m = f_M = 0); '
+            f"{type(kinetics.law).__name__}'s are ({float(thresholds[0]):.4g}, {float(thresholds[1]):.4g}) "
+            'aJ/nm (viscous with thresholds = "frictional" keeps the cells)'
         )
 
 

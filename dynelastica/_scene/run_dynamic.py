@@ -14,7 +14,14 @@ from .._dynamics.build import law_kinetics
 from .._dynamics.initial import mode_state, static_equilibrium, transverse_modes
 from .._dynamics.problems import PathReader
 from .._dynamics.simulate import MAX_STEPS, Trajectory, initial_state, simulate
-from .._dynamics.solvers import AUTO, choose_solver, default_step, implicit_step, solver_from_name
+from .._dynamics.solvers import (
+    AUTO,
+    choose_solver,
+    default_step,
+    implicit_step,
+    reuses_newton_matrix,
+    solver_from_name,
+)
 from .._dynamics.system import MechanicalSystem, State
 from .._errors import DynelasticaError
 from .._loads.loads import DistributedForce
@@ -88,7 +95,7 @@ def run_dynamic(scene: Scene) -> DynamicResult:
         choice = choose_solver(system, spec.duration, load_path=scene.path is not None or slow_load)
         name, reason, dt = choice.name, choice.reason, choice.dt if dt is None else dt
     solver, controller = solver_from_name(
-        name, phase_state=system.kinetics is not None, rtol=spec.rtol, atol=spec.atol
+        name, phase_state=reuses_newton_matrix(system), rtol=spec.rtol, atol=spec.atol
     )
     dt = default_step(solver, system) if dt is None else dt
     if controller is None:
