@@ -109,7 +109,7 @@ class AbstractRateDependentLaw(AbstractKineticLaw):
     has_phase_state: ClassVar[bool] = True
 
     def dissipation_potential(self, velocity, bending):
-        """Ψ(ṡ) = ∫₀^ṡ φ(v) dv, aJ/(nm·ps): the potential of the drag, Ψ' = φ (a sharp boundary's
+        """Ψ(ṡ) = ∫₀^ṡ φ(v) dv, aJ/ps: the potential of the drag, Ψ' = φ (a sharp boundary's
         step, dynelastica/_dynamics/implicit_sharp.py). This default integrates :meth:`drag` by
         Gauss–Legendre quadrature (its value, used only to compare trial steps), with the derivative
         φ itself, exact; a law with a closed form overrides it."""

@@ -44,6 +44,7 @@ jax.config.update("jax_numpy_rank_promotion", "raise")
 # module's tests share its fixtures and compiled structures on one worker; starting with these the
 # two workers finish together on the short modules. Only the order: a module missing here runs after.
 HEAVY_FIRST = (
+    "test_sharp.py",  # 230 (2026-12-24: its frictional and ring-down tests compile for 96 and 75 s)
     "test_implicit.py",  # 128
     "test_resonance.py",  # 120
     "test_tip_load.py",  # 116
@@ -51,7 +52,7 @@ HEAVY_FIRST = (
     "test_dynamics.py",  # 99
     "test_docs.py",  # 94
     "test_kinetics_dynamics.py",  # 92
-    "test_sharp.py",  # 73 (2026-12-23; ran last before, and the suite's tail waited on it)
+    "test_sharp_rate.py",  # 86 (2026-12-24)
     "test_study.py",  # 66
     "test_reliability.py",  # 45
     "test_tip_load_methods.py",  # 39

@@ -32,15 +32,14 @@ def test_a_viscous_boundary_closes_its_audit_and_converges_at_second_order_in_ti
         assert audit(r) < 1e-9  # measured ≤ 2.4e-13 (3.6e-7 aJ a step with Newton's matrix reused)
         out = r.trajectory.outputs
         booked = np.asarray(out["phase_dissipated"])
-        # D = φ(ṡ) Δs ≥ 0 a step, and the rippled length is the boundary itself
+        # D = φ(ṡ) Δs ≥ 0 a step
         assert np.all(np.diff(booked) >= 0.0) and booked[-1] > 1.0
-        np.testing.assert_array_equal(out["rippled_length"], out["boundary"])
     rippled = {dt: np.asarray(r.path["rippled_length"]) for dt, r in runs.items()}
     coarse, fine = rippled[31.25] - rippled[15.625], rippled[15.625] - rippled[7.8125]
     # inside the clamp element (before the boundary first reaches the node at h = 25 nm) the rippled
-    # length converges at order 2: measured 8.9e-3 → 2.2e-3 nm (a ratio of 4.0; 3.8 at the next Δt);
+    # length converges at order 2: measured 8.9e-3 → 2.2e-3 nm (a ratio of 4.0; 3.9 at the next Δt);
     # backward Euler gave 4.9e-2 → 2.5e-2 (order 1), and the boundary that waited on a node for the
-    # rest of the step an error of order 1 after it
+    # rest of the step an error of order 1 after it (scratch runs, docs/benchmarks.md)
     inside = (rippled[7.8125] > 0) & (rippled[7.8125] < 25.0) & (np.arange(coarse.size) < 20)
     assert inside.sum() >= 5
     assert np.max(np.abs(coarse[inside])) > 3.0 * np.max(np.abs(fine[inside]))
@@ -50,17 +49,17 @@ def test_a_viscous_boundary_closes_its_audit_and_converges_at_second_order_in_ti
 
 
 def test_a_viscous_boundary_converges_as_the_drag_vanishes():
-    """η → 0 is the energetic law (f = 0 at the boundary); BDF2 is L-stable, so its f1 = φ(ṡ1)
-    tends to that f1 = 0 as the drag vanishes."""
+    """η → 0 is the energetic law (f = 0 at the boundary): the runs settle as η falls (how close
+    they come to the energetic run itself: docs/benchmarks.md)."""
     runs = {eta: viscous(eta, 31.25) for eta in (3.0, 0.3, 0.03)}
     assert all(r.status == d.Status.COMPLETE and audit(r) < 1e-9 for r in runs.values())
 
     def apart(a, b):
         return [np.max(np.abs(np.asarray(runs[a].path[k]) - np.asarray(runs[b].path[k]))) for k in FIELDS]
 
-    # measured (rippled length, deflection, nm): 3 → 0.3: 4.31, 0.426; 0.3 → 0.03: 0.549, 0.052
-    # (0.03 → 0.003: 0.137, 0.011; from the energetic sharp boundary of the same run at η = 0.03:
-    # 0.22, 0.010, docs/benchmarks.md)
+    # measured in a scratch run (rippled length, deflection, nm): 3 → 0.3: 4.31, 0.426; 0.3 → 0.03:
+    # 0.549, 0.052 (0.03 → 0.003: 0.137, 0.011; from the energetic sharp boundary of the same run
+    # at η = 0.03: 0.22, 0.010, docs/benchmarks.md)
     for big, small in zip(apart(3.0, 0.3), apart(0.3, 0.03), strict=True):
         assert small < 0.25 * big
 

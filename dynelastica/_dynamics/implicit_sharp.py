@@ -27,18 +27,12 @@ modulus as the other elements' blocks: measured, the modulus there left Newton's
 off and its convergence linear), J stays block tridiagonal (O(N)), and the 12×12 Hessians of that
 element at x_mid and x1 are the extra pieces of an iteration.
 
-A rate-dependent law's boundary (viscous, power law, user laws: a drag φ continuous through
-φ(0) = 0) moves by f1 = φ(ṡ1) at the step's end, with ṡ1 the BDF2 speed a Δs/Δt − b ṡ_last
-(:meth:`_SharpAttempt._bdf2`; ṡ_last, the last step's mean speed, rides in the boundary's state).
-In z that is the least of U + Φ with Φ = (Δt/a) Ψ(ṡ1), Ψ' = φ (the law's dissipation potential):
-the same placement and condensation as above, Φ'' added to K_zz. It books D = φ(Δs/Δt) Δs (second
-order). Measured, 6-element viscous cycle, η = 30 aJ·ps/nm²: inside the clamp element the rippled
-length converges at order 2 in Δt with BDF2; backward Euler (f1 = φ(Δs/Δt)) gave order 1 and an
-error 5–23× larger (Δt = 31 … 8 ps). The trapezoidal rule ½(f0 + f1) = φ(Δs/Δt), second order too, is only
-A-stable: as η → 0 its f1 = 2φ − f0 need not tend to the energetic law's f1 = 0 (BDF2's does), and
-at η = 0.003 its rippled length was 0.51 nm from the energetic boundary's, against 0.30 nm. A
-boundary the step leaves on its element's end is carried on into the next element at fixed q1 by
-the rest of the rule (:meth:`_SharpAttempt._carried_on`), the energy that move releases booked.
+A rate-dependent law's boundary (a drag φ continuous through φ(0) = 0) moves by f1 = φ(ṡ1), ṡ1
+the BDF2 speed at the step's end (:meth:`_SharpAttempt._bdf2`; the last step's mean speed rides in
+the boundary's state): the least of U + Φ in z, Φ = (Δt/a) Ψ(ṡ1) with Ψ' = φ, Φ'' added to K_zz,
+D = φ(Δs/Δt) Δs booked. Left on its element's end, it is carried on into the next element at fixed
+q1 (:meth:`_SharpAttempt._carried_on`). Against backward Euler and the trapezoidal rule (scratch
+runs): docs/benchmarks.md, "the rate-dependent laws' sharp boundary".
 """
 
 from __future__ import annotations
@@ -128,9 +122,10 @@ class _SharpAttempt(_Attempt):
     def _bdf2(self):
         """(a, b) of the speed at the step's end, ṡ1 = a Δs/Δt − b ṡ_last (BDF2 with the step ratio
         ω = Δt/Δt_last: a = (1 + 2ω)/(1 + ω), b = ω/(1 + ω); backward Euler, a = 1 and b = 0,
-        without a last step)."""
+        without a last step or past BDF2's zero-stability bound ω < 1 + √2: the step after substeps)."""
         last = self.phase0.step
         omega = jnp.where(last > 0, self.h / jnp.where(last > 0, last, 1.0), 0.0)
+        omega = jnp.where(omega < 1.0 + jnp.sqrt(2.0), omega, 0.0)
         return (1.0 + 2.0 * omega) / (1.0 + omega), omega / (1.0 + omega)
 
     def _drag_potential_of_move(self, moved):
@@ -186,9 +181,10 @@ class _SharpAttempt(_Attempt):
         """Newton's iteration (:func:`_newton`'s outputs) and the energy the boundary's move
         dissipated (aJ). A frictional boundary by a return mapping: the step with the boundary at
         rest, and where the driving force that leaves at the boundary is past a threshold, the step
-        again (from there) with the boundary moving at that threshold. Both passes run one copy of
-        the Newton iteration in a loop (measured: two copies made the 6-element frictional test
-        compile in ~160 s)."""
+        again (from there) with the boundary moving at that threshold. A boundary the last step
+        moved is tried moving first, and solved at rest only where it moved against its threshold's
+        direction. The passes run one copy of the Newton iteration in a loop (measured: two copies
+        made the 6-element frictional test compile in ~160 s)."""
         kinetics = self.step.system.kinetics
         if kinetics is None:  # the energetic law: f = 0, ξ free
             return _newton(self, self.start(predictor)), jnp.zeros(())
@@ -204,31 +200,38 @@ class _SharpAttempt(_Attempt):
             return eqx.tree_at(lambda a: (a.pinned, a.target), self, (pinned, target))
 
         def solved(carry):
-            _, pinned, target, out, _ = carry
+            _, pinned, target, out, passes = carry
             x1, res, count, converged, bad = _newton(attempt(pinned, target), out[0])
             dofs = element_dofs(beam, x1[0], b.index)
             force = driving_force(beam, dofs, x1[1])
-            moves = pinned & b.on & ((force > f_M) | (force < f_m))
+            moved = x1[1][0] - b.z[0]
+            # at rest it starts where the force it leaves is past a threshold; moving (a first pass)
+            starts = pinned & b.on & ((force > f_M) | (force < f_m))
+            back = ((target == f_M) & (moved < 0)) | ((target == f_m) & (moved > 0))
+            stops = ~pinned & (passes == 0) & back  # it stops where it moved against its threshold
             out = (x1, res, count + out[2], converged, bad)
-            target = jnp.where(moves, jnp.where(force > f_M, f_M, f_m), target)
-            return moves, ~moves & pinned, target, out, moves
+            target = jnp.where(starts, jnp.where(force > f_M, f_M, f_m), target)
+            return starts | stops, pinned ^ (starts | stops), target, out, passes + 1
 
         rest = attempt(jnp.array(True), jnp.zeros(()))
         start = rest.start(predictor)
         shapes = jax.eval_shape(lambda x: _newton(rest, x), start)
         out = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)
         out = (start, *out[1:])
-        carry = (jnp.array(True), jnp.array(True), jnp.zeros(()), out, jnp.array(False))
+        # a boundary the last step moved is tried moving at its threshold first: one solve, not two
+        moving = b.on & (b.speed != 0)
+        target = jnp.where(moving, jnp.where(b.speed > 0, f_M, f_m), 0.0)
+        carry = (jnp.array(True), ~moving, target, out, jnp.array(0))
         _, pinned, target, out, _ = jax.lax.while_loop(lambda c: c[0], solved, carry)
-        return out, attempt(pinned, target).dissipation(out[0])
+        (q1, z1), length = out[0], beam.mesh.element_length
+        x1 = (q1, z1, b.element, length * (z1[0] - b.z[0]) / self.h)
+        return (x1, *out[1:]), attempt(pinned, target).dissipation(out[0])
 
     def _carried_on(self, q1, z1):
         """A rate-dependent boundary the step left on its element's end, moved on into the next
-        element at fixed q1 by the rest of its rule (the Φ of the whole step's move): (element, z1,
-        nm moved over the step, energy released aJ, booked). Measured, 6-element viscous cycle (η = 30 aJ·ps/nm²),
-        without this (and with the trapezoidal rule of the time): the boundary waited on the node
-        for the rest of the step, and its lag made the rippled length first order in Δt from the
-        first crossing on (0.121 → 0.059 nm from Δt = 15.6 → 7.8 ps, 2e-3 → 5e-4 nm before it)."""
+        element at fixed q1 by the Φ of the whole step's move: (element, z1, nm moved, energy
+        released aJ, booked). Without it, the boundary waited on the node for the rest of the step,
+        and the lag made the rippled length first order in Δt past a crossing (docs/benchmarks.md)."""
         beam, b = self.step.system.beam, self.phase0
         k, xi, length = b.index, z1[0], beam.mesh.element_length
         up = (xi >= 1.0 - X_MIN) & (k < beam.mesh.elements - 1)
@@ -236,19 +239,24 @@ class _SharpAttempt(_Attempt):
         k1 = k + up.astype(int) - down.astype(int)
         entry = jnp.where(up, X_MIN, 1.0 - X_MIN)
         before = self._speed(xi) * self.h  # nm moved in the old element
+        zero = jnp.zeros((), z1.dtype)
 
-        def potential(xi_new):  # Φ of the whole step's move
-            return self._drag_potential_of_move(before + length * (xi_new - entry))
+        def moved(xi_new):  # nm from the step's start, s_b = (element + ξ) h
+            return length * ((k1 - k) + xi_new - b.z[0])
 
         def cross(_):
             dofs = element_dofs(beam, q1, k1)
             z = place(beam, dofs, jnp.array([0.0, 0.0, 0.0, 0.0]).at[0].set(entry), hold=True)[0]
-            z = place(beam, dofs, z, potential=potential)[0]
+            z = place(beam, dofs, z, potential=lambda x: self._drag_potential_of_move(moved(x)))[0]
+            # only where the next element pulls it on (as boundary_events crosses)
+            on = jnp.where(up, z[0] > entry, z[0] < entry)
             old, new = SharpBoundary(b.active, b.element, z1), SharpBoundary(b.active, k1, z)
             released = sharp_energy(beam, q1, old) - sharp_energy(beam, q1, new)
-            return k1.astype(float), z, before + length * (z[0] - entry), released
+            kept = (b.element, z1, before, zero)
+            return jax.tree_util.tree_map(
+                lambda a, c: jnp.where(on, a, c), (k1.astype(float), z, moved(z[0]), released), kept
+            )
 
-        zero = jnp.zeros((), z1.dtype)
         return jax.lax.cond(b.on & (up | down), cross, lambda _: (b.element, z1, before, zero), None)
 
     def split(self, x):

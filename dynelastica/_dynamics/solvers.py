@@ -61,11 +61,10 @@ def solver_from_name(name: str, *, phase_state: bool = False, rtol: float = 1e-8
 def reuses_newton_matrix(system: MechanicalSystem) -> bool:
     """Whether :func:`solver_from_name`'s implicit solver should reuse its Newton matrix on
     ``system`` (its ``phase_state``): where a phase state is carried, except by a sharp boundary of a
-    rate-dependent law. That boundary books D = φ(ṡ) Δs, which is not stationary in ξ, so the
-    discrete gradient feels ξ at first order and a Newton iteration that contracts only linearly
-    leaves the energy audit drifting (measured, 6-element viscous cycle, η = 30 aJ·ps/nm², Δt =
-    15.6 ps: 3.6e-7 aJ a step with reuse, 6.6e-9 of the energy over the run; 1.8e-10 aJ over the
-    run with the matrix rebuilt at every iteration)."""
+    rate-dependent law. That boundary books D = φ(ṡ) Δs, which is not stationary in ξ, and a
+    Newton iteration that contracts only linearly left the energy audit drifting (scratch runs,
+    6-element viscous cycle, η = 30 aJ·ps/nm², Δt = 15.6 ps: jumps of up to 3.6e-7 aJ a step,
+    6.6e-9 of the largest energy over the run, with reuse; ~1e-12 aJ a step rebuilt)."""
     if system.kinetics is None:
         return False
     return not (system.boundaries == "sharp" and isinstance(system.kinetics.law, AbstractRateDependentLaw))

@@ -209,7 +209,10 @@ def _check_sharp(beam, kinetics) -> None:
     if isinstance(kinetics.law, AbstractRateIndependentLaw):
         return
     thresholds = kinetics.law.static_driving_forces(beam.bending)
-    if not any(isinstance(f, jax.core.Tracer) for f in thresholds) and np.any(np.asarray(thresholds) != 0):
+    traced = any(isinstance(f, jax.core.Tracer) for f in thresholds)
+    if getattr(kinetics.law, "thresholds", "none") != "none" or (
+        not traced and np.any(np.asarray(thresholds) != 0)
+    ):
         raise DynelasticaError(
             'dynamics.boundaries = "sharp" takes a rate-dependent law without thresholds (f_m = f_M = 0); '
             f"{type(kinetics.law).__name__}'s are ({float(thresholds[0]):.4g}, {float(thresholds[1]):.4g}) "
