@@ -308,9 +308,8 @@ class _SharpAttempt(_Attempt):
         # R_z = ∂(U1 + D)/∂z1 (ξ: f = −∂U/∂s_b); 0 for the energetic law and a pinned boundary
         length = system.beam.mesh.element_length
         rate_law = self._rate_law() is not None
-        thresholds = (
-            system.kinetics is not None and not rate_law
-        )  # (trace time: the energetic graph unchanged)
+        # (decided at trace time: the energetic law's graph unchanged)
+        thresholds = system.kinetics is not None and not rate_law
         du1_dz = rz  # ∂(U1 + D)/∂z1
         if thresholds:
             pull = jnp.where(self.pinned, 0.0, self.target * length)
