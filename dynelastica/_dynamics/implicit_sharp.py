@@ -223,8 +223,8 @@ class _SharpAttempt(_Attempt):
         target = jnp.where(moving, jnp.where(b.speed > 0, f_M, f_m), 0.0)
         carry = (jnp.array(True), ~moving, target, out, jnp.array(0))
         _, pinned, target, out, _ = jax.lax.while_loop(lambda c: c[0], solved, carry)
-        (q1, z1), length = out[0], beam.mesh.element_length
-        x1 = (q1, z1, b.element, length * (z1[0] - b.z[0]) / self.h)
+        (q1, z1) = out[0]
+        x1 = (q1, z1, b.element, self._speed(z1[0]))
         return (x1, *out[1:]), attempt(pinned, target).dissipation(out[0])
 
     def _carried_on(self, q1, z1):
@@ -239,7 +239,7 @@ class _SharpAttempt(_Attempt):
         k1 = k + up.astype(int) - down.astype(int)
         entry = jnp.where(up, X_MIN, 1.0 - X_MIN)
         before = self._speed(xi) * self.h  # nm moved in the old element
-        zero = jnp.zeros((), z1.dtype)
+        kept = (b.element, z1, before, jnp.zeros((), z1.dtype))
 
         def moved(xi_new):  # nm from the step's start, s_b = (element + ξ) h
             return length * ((k1 - k) + xi_new - b.z[0])
@@ -252,12 +252,11 @@ class _SharpAttempt(_Attempt):
             on = jnp.where(up, z[0] > entry, z[0] < entry)
             old, new = SharpBoundary(b.active, b.element, z1), SharpBoundary(b.active, k1, z)
             released = sharp_energy(beam, q1, old) - sharp_energy(beam, q1, new)
-            kept = (b.element, z1, before, zero)
             return jax.tree_util.tree_map(
                 lambda a, c: jnp.where(on, a, c), (k1.astype(float), z, moved(z[0]), released), kept
             )
 
-        return jax.lax.cond(b.on & (up | down), cross, lambda _: (b.element, z1, before, zero), None)
+        return jax.lax.cond(b.on & (up | down), cross, lambda _: kept, None)
 
     def split(self, x):
         # x = (q1, z1), or (q1, z1, element, mean speed) for a rate-dependent law's boundary
