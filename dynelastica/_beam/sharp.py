@@ -40,7 +40,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array
 
-from .mesh import GAUSS_WEIGHTS, GAUSS_XI, stretch_and_curvature
+from .mesh import GAUSS_WEIGHTS, GAUSS_XI, hermite_basis, stretch_and_curvature
 
 #: ξ is kept in [X_MIN, 1 − X_MIN] (a sub-element of zero length has no energy); at s = 0 a
 #: boundary waits at X_MIN h (5e-4 nm on 50 nm elements) before it nucleates
@@ -91,31 +91,32 @@ class SharpBoundary(eqx.Module):
         return jnp.round(self.element).astype(int)
 
 
-def _shape(xi, length):
-    """N, dN/ds, d²N/ds² (…, 4) of a Hermite (sub-)element of ``length`` at local ξ."""
-    n = jnp.stack(
-        [
-            1 - 3 * xi**2 + 2 * xi**3,
-            length * (xi - 2 * xi**2 + xi**3),
-            3 * xi**2 - 2 * xi**3,
-            length * (xi**3 - xi**2),
-        ],
-        -1,
-    )
-    dn = jnp.stack(
-        [
-            (6 * xi**2 - 6 * xi) / length,
-            1 - 4 * xi + 3 * xi**2,
-            (6 * xi - 6 * xi**2) / length,
-            3 * xi**2 - 2 * xi,
-        ],
-        -1,
-    )
-    d2n = jnp.stack(
-        [(12 * xi - 6) / length**2, (6 * xi - 4) / length, (6 - 12 * xi) / length**2, (6 * xi - 2) / length],
-        -1,
-    )
-    return n, dn, d2n
+#: the unit-length Hermite basis's first and second derivatives at the Gauss points, (4, 4) each
+#: (numpy: constants of the source, not operations traced into every step)
+_, _UNIT_DN, _UNIT_D2N = hermite_basis(GAUSS_XI, 1.0)
+
+
+def small_product(a, b):
+    """a @ b for the few-by-few arrays of the split element, as a broadcast product and a sum (a
+    vector is a row on the left, a column on the right). XLA's CPU backend hands each dot to a YNN
+    kernel whose call costs far more than such a product; as products the sums fuse with what is
+    around them. Measured (viscous law, 6 elements, 1280 steps, warm): the sharp run 3.73 → 2.01 s
+    with every YNN fusion off, the cells' run 0.75 → 0.77 s."""
+    if a.ndim == 1:
+        return jnp.sum(a[:, None] * b, axis=0)
+    if b.ndim == 1:
+        return jnp.sum(a * b[None, :], axis=1)
+    return jnp.sum(a[:, :, None] * b[None, :, :], axis=1)
+
+
+def _cubic(xi, length):
+    """N and dN/ds (4,) of a Hermite element of ``length`` at one local ξ (a traced scalar)."""
+    xi2 = xi * xi
+    end = xi2 * (3.0 - 2.0 * xi)  # N₂; N₀ = 1 − N₂
+    slope = 6.0 * xi * (1.0 - xi) / length  # dN₂/ds; dN₀/ds = −dN₂/ds
+    n = jnp.stack([1.0 - end, length * xi * (1.0 - xi) ** 2, end, length * xi2 * (xi - 1.0)])
+    dn = jnp.stack([-slope, (1.0 - xi) * (1.0 - 3.0 * xi), slope, xi * (3.0 * xi - 2.0)])
+    return n, dn
 
 
 def _coefficients(a, b):
@@ -129,8 +130,8 @@ def internal_node(dofs, h, z, origin: int = 0):
     curvature would carry a roundoff of ~eps |r| / ℓ², 1 %)."""
     relative = dofs.at[:, 0:2].add(-dofs[origin, 0:2])
     coef = _coefficients(relative[0], relative[1])
-    n, dn, _ = _shape(z[0], h)
-    t = dn @ coef
+    n, dn = _cubic(z[0], h)
+    t = small_product(dn, coef)
     bar = z[0] * (1 - z[0]) * h
     along = t / jnp.sqrt(jnp.sum(t**2))
     across = jnp.stack([-along[1], along[0]])
@@ -141,15 +142,18 @@ def internal_node(dofs, h, z, origin: int = 0):
     # ξ = 1e-5, a stretch of −0.44, a local minimum with ∂U/∂ξ = +1.5e5 aJ that held the boundary
     # at the clamp to 35 nN; the least energy there is at ξ = 0.85, u_t = 1.8e-5)
     shift = along * (ALONG * jnp.tanh(z[1] / ALONG) * bar) + across * (z[2] * bar**2)
-    return jnp.concatenate([n @ coef + shift, jnp.stack([cos * t[0] - sin * t[1], sin * t[0] + cos * t[1]])])
+    return jnp.concatenate(
+        [small_product(n, coef) + shift, jnp.stack([cos * t[0] - sin * t[1], sin * t[0] + cos * t[1]])]
+    )
 
 
 def _sub_element(beam, node_a, node_b, length, rippled: bool):
     """Energy (aJ) of a Hermite sub-element of ``length`` nm on one branch (positions relative to
-    any origin: only their difference enters)."""
-    _, dn, d2n = _shape(jnp.asarray(GAUSS_XI), length)
-    coef = _coefficients(node_a.at[0:2].set(0.0), node_b.at[0:2].add(-node_a[0:2]))
-    d1, d2 = dn @ coef, d2n @ coef
+    any origin: only their difference enters). On a sub-element of length ℓ the basis is the unit
+    one with each position divided by ℓ: r' = Σ N'ᵢ(ξ) cᵢ, r'' = Σ N''ᵢ(ξ) cᵢ / ℓ with
+    c = (0, r'_a, (r_b − r_a)/ℓ, r'_b)."""
+    scaled = jnp.stack([node_a[2:4], (node_b[0:2] - node_a[0:2]) / length, node_b[2:4]])
+    d1, d2 = small_product(_UNIT_DN[:, 1:], scaled), small_product(_UNIT_D2N[:, 1:], scaled) / length
     stretch, kappa = stretch_and_curvature(d1[:, 0], d1[:, 1], d2[:, 0], d2[:, 1])
     bending = beam.bending
     w = bending.continued_rippled_energy(kappa) if rippled else bending.smooth_energy(kappa)
@@ -253,7 +257,7 @@ def saddle_free_step(g, hess, free):
     scale = 1.0 / jnp.sqrt(jnp.maximum(jnp.abs(jnp.diag(hess)), 1e-300))
     lam, vec = jnp.linalg.eigh(scale[:, None] * hess * scale[None, :])
     lam = jnp.maximum(jnp.abs(lam), 1e-12 * jnp.max(jnp.abs(lam)))
-    return -scale * (vec @ ((vec.T @ (scale * g)) / lam)), g
+    return -scale * small_product(vec, small_product(scale * g, vec) / lam), g
 
 
 def _placed_energy(beam, dofs, force, potential):
@@ -297,7 +301,7 @@ def place(beam, dofs, z0, hold=False, force=None, potential=None):
         # at most half an element in ξ and 10 ALONG in u_t a step (measured: on a straight beam the
         # energy is linear in ξ, and the Newton step, 4e24 in ξ, sent u_t to −3e9)
         step = step * jnp.minimum(1.0, jnp.minimum(0.5 / jnp.abs(step[0]), 10 * ALONG / jnp.abs(step[1])))
-        decrement = -(g @ step)
+        decrement = -jnp.sum(g * step)
 
         def trial(alpha):
             new = z + alpha * step

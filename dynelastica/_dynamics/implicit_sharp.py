@@ -52,6 +52,7 @@ from .._beam.sharp import (
     element_dofs,
     place,
     sharp_energy,
+    small_product,
     split_energy,
 )
 from .banded import FACTORISATIONS
@@ -91,7 +92,7 @@ def _scaled_inverse(k):
     d = 1.0 / jnp.sqrt(jnp.maximum(jnp.abs(jnp.diag(k)), 1e-300))
     w, v = jnp.linalg.eigh(d[:, None] * k * d[None, :])
     w = jnp.maximum(jnp.abs(w), 1e-12 * jnp.max(jnp.abs(w)))
-    return d[:, None] * ((v / w[None, :]) @ v.T) * d[None, :]
+    return d[:, None] * small_product(v / w[None, :], v.T) * d[None, :]
 
 
 def _clip(z):
@@ -366,7 +367,9 @@ class _SharpAttempt(_Attempt):
         ke = branch_element_stiffness(beam, q_mid, b)
         # the q rows carry (h/2) K_qz δz, the z rows K_zq δq: the condensed block is
         # (h/2)(K_qq − K_qz K_zz⁻¹ K_zq)
-        ke = ke.at[b.index].set(jnp.where(b.on, mid[:8, :8] - k_qz @ inverse @ k_zq, ke[b.index]))
+        ke = ke.at[b.index].set(
+            jnp.where(b.on, mid[:8, :8] - small_product(small_product(k_qz, inverse), k_zq), ke[b.index])
+        )
         own = jnp.arange(beam.mesh.elements) == b.index
         jacobian = layout.tangent_of(ke, self.c + h * res.g, h, exact=own & b.on)
         if system.loads:
@@ -389,10 +392,14 @@ class _SharpAttempt(_Attempt):
         #   v' = v − K_zqᵀ K_zz⁻¹ w,   R_q' = R_q − (h/2) K_qz K_zz⁻¹ R_z − u wᵀ K_zz⁻¹ R_z
         # (the rank-one part by Sherman–Morrison, as without the boundary).
         k_qz, k_zq, inverse = factors.coupling, factors.coupling_z, factors.inverse
-        solved = inverse @ res.rz
-        shifted = res.r - self._element_rows(0.5 * self.h * (k_qz @ solved)) - res.u * (res.w @ solved)
-        v = res.v - self._element_rows(k_zq.T @ (inverse @ res.w))
+        solved = small_product(inverse, res.rz)
+        shifted = (
+            res.r
+            - self._element_rows(0.5 * self.h * small_product(k_qz, solved))
+            - res.u * jnp.sum(res.w * solved)
+        )
+        v = res.v - self._element_rows(small_product(small_product(inverse, res.w), k_zq))
         dq = super().direction(factors.factors, eqx.tree_at(lambda r: (r.r, r.v), res, (shifted, v)))
         dq_e = jax.lax.dynamic_slice_in_dim(dq, self.phase0.index, 2, 0).reshape(-1)
-        dz = -(inverse @ (res.rz + k_zq @ dq_e))
+        dz = -small_product(inverse, res.rz + small_product(k_zq, dq_e))
         return dq, jnp.where(self.phase0.on, dz, 0.0), None
