@@ -12,7 +12,7 @@ The 20-walled cantilever cycle 0 → 40 → 0 nN at ℓ = 112 nm (tube 150 nm, i
    its rate → 0 limit (the static energetic cycle) and the run time, warm, one process.
 
 Prints markdown tables. Run times exclude compilation (each structure is run once before it is
-timed). Usage: python analysis/sharp_rate_laws.py [--quick]
+timed). Usage: python analysis/sharp_rate_laws.py [--quick] [--parts order drag power slow]
 """
 
 from __future__ import annotations
@@ -129,11 +129,19 @@ def slow_cycle(duration, elements):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="two Δt, two η, a short slow cycle")
+    parts = ("order", "drag", "power", "slow")
+    parser.add_argument(
+        "--parts", nargs="+", choices=parts, default=list(parts), help="parts 1–4 (default: all)"
+    )
     args = parser.parse_args()
-    time_order([31.25, 15.625, 7.8125] if args.quick else [62.5, 31.25, 15.625, 7.8125, 3.90625])
-    drag_limit([3.0, 0.03] if args.quick else [3.0, 0.3, 0.03, 0.003])
-    power_law()
-    slow_cycle(2.56e4 if args.quick else 1.28e6, 12)
+    if "order" in args.parts:
+        time_order([31.25, 15.625, 7.8125] if args.quick else [62.5, 31.25, 15.625, 7.8125, 3.90625])
+    if "drag" in args.parts:
+        drag_limit([3.0, 0.03] if args.quick else [3.0, 0.3, 0.03, 0.003])
+    if "power" in args.parts:
+        power_law()
+    if "slow" in args.parts:
+        slow_cycle(2.56e4 if args.quick else 1.28e6, 12)
 
 
 if __name__ == "__main__":
