@@ -365,11 +365,9 @@ class _SharpAttempt(_Attempt):
         k_qz = jnp.where(b.on, mid[:8, 8:] * free[None, :], 0.0)
         k_zq = jnp.where(b.on, end[8:, :8] * free[:, None], 0.0)
         ke = branch_element_stiffness(beam, q_mid, b)
-        # the q rows carry (h/2) K_qz δz, the z rows K_zq δq: the condensed block is
-        # (h/2)(K_qq − K_qz K_zz⁻¹ K_zq)
-        ke = ke.at[b.index].set(
-            jnp.where(b.on, mid[:8, :8] - small_product(small_product(k_qz, inverse), k_zq), ke[b.index])
-        )
+        # the q rows carry (h/2) K_qz δz, the z rows K_zq δq: the block is (h/2)(K_qq − K_qz K_zz⁻¹ K_zq)
+        coupled = small_product(small_product(k_qz, inverse), k_zq)
+        ke = ke.at[b.index].set(jnp.where(b.on, mid[:8, :8] - coupled, ke[b.index]))
         own = jnp.arange(beam.mesh.elements) == b.index
         jacobian = layout.tangent_of(ke, self.c + h * res.g, h, exact=own & b.on)
         if system.loads:
@@ -393,11 +391,8 @@ class _SharpAttempt(_Attempt):
         # (the rank-one part by Sherman–Morrison, as without the boundary).
         k_qz, k_zq, inverse = factors.coupling, factors.coupling_z, factors.inverse
         solved = small_product(inverse, res.rz)
-        shifted = (
-            res.r
-            - self._element_rows(0.5 * self.h * small_product(k_qz, solved))
-            - res.u * jnp.sum(res.w * solved)
-        )
+        rows = self._element_rows(0.5 * self.h * small_product(k_qz, solved))
+        shifted = res.r - rows - res.u * jnp.sum(res.w * solved)
         v = res.v - self._element_rows(small_product(small_product(inverse, res.w), k_zq))
         dq = super().direction(factors.factors, eqx.tree_at(lambda r: (r.r, r.v), res, (shifted, v)))
         dq_e = jax.lax.dynamic_slice_in_dim(dq, self.phase0.index, 2, 0).reshape(-1)
