@@ -91,8 +91,7 @@ class SharpBoundary(eqx.Module):
         return jnp.round(self.element).astype(int)
 
 
-#: the unit-length Hermite basis's first and second derivatives at the Gauss points, (4, 4) each
-#: (numpy: constants of the source, not operations traced into every step)
+#: the unit Hermite basis's N' and N'' at the Gauss points, (4, 4) each (numpy constants, not traced)
 _, _UNIT_DN, _UNIT_D2N = hermite_basis(GAUSS_XI, 1.0)
 
 
@@ -100,10 +99,11 @@ def small_product(a, b):
     """a @ b for the few-by-few arrays of the split element, as a broadcast product and a sum (a
     vector is a row on the left, a column on the right). XLA's CPU backend hands each dot to a YNN
     kernel whose call costs far more than such a product; as products the sums fuse with what is
-    around them. Measured (viscous law, 6 elements, 1280 steps, warm): the sharp run 3.73 → 2.01 s
-    with every YNN fusion off, the cells' run 0.75 → 0.77 s."""
+    around them. Measured (viscous law, 6 elements, 1280 steps, warm): the sharp run 3.73 → 1.66 s
+    (2.01 s with the dots kept and every YNN fusion off, where the cells' run took 0.77 s, 0.75 s
+    with them); docs/benchmarks.md, "the sharp step without YNN dot kernels"."""
     if a.ndim == 1:
-        return jnp.sum(a[:, None] * b, axis=0)
+        return jnp.sum(a * b) if b.ndim == 1 else jnp.sum(a[:, None] * b, axis=0)
     if b.ndim == 1:
         return jnp.sum(a * b[None, :], axis=1)
     return jnp.sum(a[:, :, None] * b[None, :, :], axis=1)
