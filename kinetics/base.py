@@ -113,7 +113,12 @@ class AbstractRateDependentLaw(AbstractKineticLaw):
         step, dynelastica/_dynamics/implicit_sharp.py). This default integrates :meth:`drag` by
         Gauss–Legendre quadrature (its value, used only to compare trial steps), with the derivative
         φ itself, exact; a law with a closed form overrides it."""
-        return _drag_potential(lambda v: self.drag(v, bending), jnp.asarray(velocity, dtype=float))
+        v = jnp.asarray(velocity, dtype=float)
+        # what the drag closes over (the law's parameters, the bending law) becomes arguments, so
+        # that Ψ is differentiable in them too (as a closure, jax.grad in a traced parameter raised
+        # UnexpectedTracerError)
+        drag, constants = jax.closure_convert(lambda u: self.drag(u, bending), _speeds(v))
+        return _drag_potential(drag, v, *constants)
 
 
 #: Gauss–Legendre nodes and weights on [0, 1], for the default dissipation potential
@@ -121,13 +126,27 @@ _LEGENDRE = np.polynomial.legendre.leggauss(16)
 _NODES, _WEIGHTS = 0.5 * (_LEGENDRE[0] + 1.0), 0.5 * _LEGENDRE[1]
 
 
+def _speeds(v):
+    """The quadrature's speeds on [0, ṡ], then ṡ itself: (17, *ṡ.shape)."""
+    return jnp.concatenate([jnp.asarray(_NODES).reshape((-1,) + (1,) * v.ndim) * v, v[None]])
+
+
+def _quadrature(drag, v, *constants):
+    """(Ψ(ṡ) by quadrature, φ(ṡ))."""
+    phi = drag(_speeds(v), *constants)
+    return v * jnp.tensordot(jnp.asarray(_WEIGHTS), phi[:-1], axes=1), phi[-1]
+
+
 @functools.partial(jax.custom_jvp, nondiff_argnums=(0,))
-def _drag_potential(drag, v):
-    nodes = jnp.asarray(_NODES).reshape((-1,) + (1,) * v.ndim)
-    return v * jnp.tensordot(jnp.asarray(_WEIGHTS), drag(nodes * v), axes=1)
+def _drag_potential(drag, v, *constants):
+    return _quadrature(drag, v, *constants)[0]
 
 
 @_drag_potential.defjvp
 def _drag_potential_jvp(drag, primals, tangents):
-    (v,), (dv,) = primals, tangents
-    return _drag_potential(drag, v), drag(v) * dv
+    # ∂Ψ/∂ṡ = φ exactly; in the constants, the quadrature's own derivative
+    (v, *constants), (dv, *d_constants) = primals, tangents
+    (value, phi), (through_constants, _) = jax.jvp(
+        lambda *c: _quadrature(drag, v, *c), tuple(constants), tuple(d_constants)
+    )
+    return value, phi * dv + through_constants

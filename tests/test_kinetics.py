@@ -71,6 +71,19 @@ def test_the_dissipation_potential_is_the_drag_s_integral(law):
         assert float(psi(s)) == pytest.approx(integral, rel=1e-6, abs=1e-9)
 
 
+def test_the_default_dissipation_potential_is_differentiable_in_what_the_drag_closes_over():
+    """A user drag φ = η ṡ (1 + ṡ²) with η traced: ∂Ψ/∂η = ṡ²/2 + ṡ⁴/4 (as a closure inside the
+    custom derivative, jax.grad in η raised UnexpectedTracerError), and Ψ' = φ, Ψ'' = φ' still."""
+
+    def psi(eta, v):
+        return kinetics.UserLaw(drag=lambda s: eta * s * (1 + s**2)).dissipation_potential(v, BENDING)
+
+    v = 0.7
+    assert float(jax.grad(psi, 0)(2.0, v)) == pytest.approx(v**2 / 2 + v**4 / 4, rel=1e-13)
+    assert float(jax.jit(jax.grad(psi, 1))(2.0, v)) == pytest.approx(2.0 * v * (1 + v**2), rel=1e-13)
+    assert float(jax.grad(jax.grad(psi, 1), 1)(2.0, v)) == pytest.approx(2.0 * (1 + 3 * v**2), rel=1e-13)
+
+
 def test_viscous_limits_and_bad_input():
     law = kinetics.Viscous(2.0, "frictional")
     assert float(law.velocity(0.5 * float(BENDING.max_driving_force), BENDING)) == 0.0  # sticks inside
