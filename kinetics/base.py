@@ -117,7 +117,8 @@ class AbstractRateDependentLaw(AbstractKineticLaw):
         # what the drag closes over (the law's parameters, the bending law) becomes arguments, so
         # that Ψ is differentiable in them too (as a closure, jax.grad in a traced parameter raised
         # UnexpectedTracerError)
-        drag, constants = jax.closure_convert(lambda u: self.drag(u, bending), _speeds(v))
+        speeds = jax.ShapeDtypeStruct((_NODES.size + 1, *v.shape), v.dtype)  # _speeds(v)'s shape
+        drag, constants = jax.closure_convert(lambda u: self.drag(u, bending), speeds)
         return _drag_potential(drag, v, *constants)
 
 
