@@ -22,10 +22,14 @@ dynelastica/_dynamics/implicit_sharp.py). Printed, each part measured in this ru
    of ``--ramp-elements``, at each of ``--friction-durations``), cells and sharp: the largest
    deviation from the static frictional loop (deflection of its peak, rippled length of ℓ), the
    boundary dissipation over the static loop area, the energy audit and the wall time.
+5. The same cycle (the last of ``--friction-durations``) with the viscoplastic law (viscous over
+   frictional thresholds) against the frictional law: the cells on each of
+   ``--viscoplastic-elements``, the sharp boundary on the first; each run's deviation and D/area,
+   and how far the two laws' runs are apart.
 
 Usage: python analysis/bench_sharp.py [--elements 4 8 16] [--steps 200] [--ramp-elements 12 24]
-       [--per-period 400] [--ring-elements 4 8 16 32] [--rtol 1e-10] [--parts cost ramp ring friction]
-       [--friction-durations 8e4 3.2e5 1.28e6]
+       [--per-period 400] [--ring-elements 4 8 16 32] [--rtol 1e-10] [--parts cost ramp ring friction viscoplastic]
+       [--friction-durations 8e4 3.2e5 1.28e6] [--viscoplastic-elements 12 24 48]
 """
 
 from __future__ import annotations
@@ -153,6 +157,56 @@ def friction(durations, elements=12, representations=("cells", "sharp")) -> None
         )
 
 
+VISCOPLASTIC = '\n[kinetics]\neta = {eta}\nthresholds = "frictional"\n'
+
+
+def viscoplastic(duration, meshes, eta=1.0) -> None:
+    """The cycle of :func:`friction` with the viscous law over frictional thresholds (viscoplastic),
+    against the frictional law, on each representation: the cells on each of ``meshes``, the sharp
+    boundary on the first (where it moves as the frictional law, system.py ``sharp_kinetics``)."""
+    from kinetics_study import deviation, dissipation, static_loop_area
+    from kinetics_study import run as cycle
+
+    print(
+        f"5. viscoplastic (viscous η = {eta:g} aJ·ps/nm² over frictional thresholds) against frictional, the cycle of"
+        f" part 4 over {duration:.3g} ps: each law's deviation from the static loop and D/area, and the"
+        " largest difference of the two laws' runs (deflection of the static peak, rippled length of ℓ,"
+        " boundary dissipation of the static loop area)"
+    )
+    print(
+        f"{'boundaries':>10} {'elements':>8} {'law':>12} {'defl err':>9} {'ℓ err':>9} {'D/area':>7}"
+        f" {'Δ defl':>9} {'Δ ℓ':>9} {'Δ D':>9} {'wall s':>6}"
+    )
+    runs = [("cells", n) for n in meshes] + [("sharp", meshes[0])]
+    for boundaries, n in runs:
+        pair = {}
+        for law, kinetics in (("frictional", ""), ("viscous", VISCOPLASTIC.format(eta=eta))):
+            result, wall = cycle(law, duration, n, 10, kinetics=kinetics, boundaries=boundaries)
+            if result.status.value != "complete":
+                print(f"{boundaries:>10} {n:8d} {law:>12} {result.status.value} {result.message[:120]}")
+                break
+            pair[law] = result, wall
+        if len(pair) < 2:
+            continue
+        (a, _), (b, _) = pair["frictional"], pair["viscous"]
+        peak, area = float(np.max(np.abs(a.static.deflection))), static_loop_area(a)
+        apart = (
+            float(np.max(np.abs(np.asarray(a.path["deflection"]) - np.asarray(b.path["deflection"])))) / peak,
+            float(np.max(np.abs(np.asarray(a.path["rippled_length"]) - np.asarray(b.path["rippled_length"]))))
+            / 112.0,
+            abs(dissipation(a) - dissipation(b)) / area,
+        )
+        for law, (result, wall) in pair.items():
+            e = deviation(result)
+            diff = " ".join(f"{x:9.2e}" for x in apart) if law == "viscous" else " " * 29
+            name = "viscoplastic" if law == "viscous" else law
+            print(
+                f"{boundaries:>10} {n:8d} {name:>12} {e[0]:9.3e} {e[1]:9.3e} "
+                f"{dissipation(result) / area:7.4f} {diff} {wall:6.1f}",
+                flush=True,
+            )
+
+
 def _mode_1(system):
     """``outputs`` for ``d.simulate``: the linear mode-1 coordinate a₁ = φ₁ᵀM(q − q_rest)/(φ₁ᵀMφ₁),
     in nm of tip deflection (the higher modes, mass-orthogonal to φ₁, drop out to first order)."""
@@ -226,10 +280,16 @@ def main() -> None:
         "--rtol", type=float, default=ImplicitMidpoint.rtol, help="the ring-down's Newton rtol"
     )
     parser.add_argument(
-        "--parts", nargs="+", choices=("cost", "ramp", "ring", "friction"), default=["cost", "ramp", "ring"]
+        "--parts",
+        nargs="+",
+        choices=("cost", "ramp", "ring", "friction", "viscoplastic"),
+        default=["cost", "ramp", "ring"],
     )
     parser.add_argument(
         "--friction-durations", type=float, nargs="+", default=[8e4, 3.2e5, 1.28e6], help="ps"
+    )
+    parser.add_argument(
+        "--viscoplastic-elements", type=int, nargs="+", default=[12, 24, 48], help="the cells' meshes"
     )
     args = parser.parse_args()
     if "cost" in args.parts:
@@ -240,6 +300,8 @@ def main() -> None:
         ring_down(args.ring_elements or args.elements[:2], args.per_period, rtol=args.rtol)
     if "friction" in args.parts:
         friction(args.friction_durations, args.ramp_elements[0])
+    if "viscoplastic" in args.parts:
+        viscoplastic(args.friction_durations[-1], args.viscoplastic_elements)
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ from dynelastica._beam import sharp
 from dynelastica._dynamics.implicit import ImplicitMidpoint
 from dynelastica._dynamics.initial import mode_state, transverse_modes
 from dynelastica._scene.run_dynamic import run_dynamic
+from kinetics import Frictional
 
 TUBE = d.Tube.from_preset("20-walled")
 
@@ -144,8 +145,7 @@ def test_a_sharp_frictional_boundary_is_pinned_after_the_peak_and_books_what_it_
     """The frictional law's boundary by the step's return mapping (implicit_sharp.py ``solve``): at
     rest (ξ held) until the driving force it leaves passes f_M or f_m, then moving at that threshold,
     f_threshold Δs_b booked in phase_dissipated."""
-    text = SCENE.format(law="frictional", duration=4e4)
-    r = run_dynamic(d.parse_scene(text.replace("saves = 41", 'saves = 41\nboundaries = "sharp"')))
+    r = frictional_cycle("frictional")
     assert r.status == d.Status.COMPLETE
     rippled = np.asarray(r.path["rippled_length"])
     # unloading from the peak (path point 20) the boundary stays on its material point, exactly,
@@ -168,6 +168,31 @@ def test_a_sharp_frictional_boundary_is_pinned_after_the_peak_and_books_what_it_
     # measured 0.987 of the static loop area here, 0.9998 at 12 elements and 1.28e6 ps; audit 7e-11
     assert booked[-1] == pytest.approx(area, rel=0.02)
     assert audit(r) < 1e-9
+
+
+@functools.cache
+def frictional_cycle(law: str, kinetics: str = ""):
+    """The cantilever cycle of test_kinetics_dynamics.py over 4e4 ps with a sharp boundary."""
+    text = SCENE.format(law=law, duration=4e4).replace("saves = 41", 'saves = 41\nboundaries = "sharp"')
+    return run_dynamic(d.parse_scene(text + kinetics))
+
+
+def test_a_viscous_law_with_the_wells_thresholds_moves_a_sharp_boundary_as_the_frictional_law():
+    """Its overstress f − f_M > 0 would need |M| > M_M at the boundary, where well destruction wins
+    (system.py ``sharp_kinetics``): the frictional law's step, the same run to every bit (the cells,
+    which see a cell's mean moment, differ by O(h): docs/benchmarks.md)."""
+    viscoplastic = frictional_cycle("viscous", '\n[kinetics]\neta = 1.0\nthresholds = "frictional"\n')
+    reference = frictional_cycle("frictional")
+    assert viscoplastic.status == reference.status == d.Status.COMPLETE
+    for key in ("deflection", "rippled_length", "force"):
+        np.testing.assert_array_equal(viscoplastic.path[key], reference.path[key])
+    np.testing.assert_array_equal(
+        viscoplastic.trajectory.outputs["phase_dissipated"], reference.trajectory.outputs["phase_dissipated"]
+    )
+    system = d.dynamic_beam(
+        TUBE, "viscous", 200.0, 4, boundaries="sharp", parameters={"eta": 1.0, "thresholds": "frictional"}
+    )
+    assert isinstance(system.kinetics.law, Frictional)
 
 
 def test_sharp_boundaries_are_refused_where_they_are_not_implemented():

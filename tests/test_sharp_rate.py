@@ -14,6 +14,7 @@ from test_kinetics_dynamics import SCENE, audit
 
 import dynelastica as d
 from dynelastica._scene.run_dynamic import run_dynamic
+from kinetics import Viscous
 
 TUBE = d.Tube.from_preset("20-walled")
 
@@ -67,8 +68,15 @@ def test_a_viscous_boundary_converges_as_the_drag_vanishes():
 FIELDS = ("rippled_length", "deflection")
 
 
-def test_sharp_rate_dependent_laws_with_thresholds_keep_the_cells():
+class _InnerThresholds(Viscous):
+    """A viscous drag over thresholds inside the wells' own (a drag that does act at a sharp boundary)."""
+
+    def static_driving_forces(self, bending):
+        return 0.5 * bending.min_driving_force, 0.5 * bending.max_driving_force
+
+
+def test_sharp_rate_dependent_laws_with_other_thresholds_than_the_wells_keep_the_cells():
+    # the wells' own thresholds (viscous, "frictional") move a sharp boundary as the frictional law
+    # (test_sharp.py); thresholds inside them are not implemented
     with pytest.raises(d.DynelasticaError, match="without thresholds"):
-        d.dynamic_beam(
-            TUBE, "viscous", 200.0, 4, boundaries="sharp", parameters={"eta": 1.0, "thresholds": "frictional"}
-        )
+        d.dynamic_beam(TUBE, _InnerThresholds(1.0), 200.0, 4, boundaries="sharp")

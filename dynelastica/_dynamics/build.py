@@ -103,7 +103,8 @@ def dynamic_beam(
         parameters: the law's constructor arguments (the scene's ``[kinetics]`` table).
         nucleation: nucleation criterion of a law with a phase state (default: the law's own).
         boundaries: ``"cells"`` (default) or ``"sharp"``: the phase boundary of the energetic,
-            frictional or a threshold-free rate-dependent law held by splitting the element that
+            frictional or a threshold-free rate-dependent law, or of the viscous law with frictional
+            thresholds (which moves it as the frictional law), held by splitting the element that
             holds it (:class:`MechanicalSystem`; implicit solver only; a first version,
             docs/dynamics.md §1.1).
     """

@@ -27,7 +27,7 @@ import numpy as np
 from diffrax._term import WrapTerm  # not re-exported; needed to unwrap our own term
 from jaxtyping import Array, Float
 
-from kinetics import AbstractRateIndependentLaw, LawNucleation
+from kinetics import AbstractRateIndependentLaw, Frictional, LawNucleation, Viscous
 
 from .._beam.beam import Beam
 from .._beam.phase import PhaseKinetics, update_phase
@@ -69,9 +69,10 @@ class MechanicalSystem(eqx.Module):
             of the block-tridiagonal M) solves instead.
         kinetics: the phase kinetics (law + nucleation) of a law with a phase state, else None.
         boundaries: ``"cells"`` (default: the phases at the Gauss points) or ``"sharp"`` (the
-            energetic and frictional laws and the rate-dependent laws without thresholds: a
-            boundary inside an element is held by splitting that element,
-            dynelastica/_beam/sharp.py; the implicit solver only; a first version, issue 13).
+            energetic and frictional laws, the rate-dependent laws without thresholds, and the
+            viscous law with frictional thresholds, which moves a sharp boundary as the frictional
+            law (:func:`sharp_kinetics`): a boundary inside an element is held by splitting that
+            element, dynelastica/_beam/sharp.py; the implicit solver only; a first version, issue 13).
     """
 
     beam: Beam
@@ -96,6 +97,7 @@ class MechanicalSystem(eqx.Module):
             raise DynelasticaError(f'dynamics.boundaries must be "cells" or "sharp"; got {boundaries!r}')
         if boundaries == "sharp":
             _check_sharp(beam, kinetics)
+            kinetics = sharp_kinetics(kinetics)
         self.boundaries = boundaries
         self.beam = beam
         self.loads = tuple(loads)
@@ -192,9 +194,10 @@ def _initial_boundary(beam, q):
 
 def _check_sharp(beam, kinetics) -> None:
     """A DynelasticaError unless a sharp boundary is implemented for this beam and law: the
-    energetic law (the relaxed phase-transforming beam), the rate-independent frictional law, and
-    the rate-dependent laws without thresholds (a drag φ(ṡ) continuous through φ(0) = 0: viscous
-    with ``thresholds = "none"``, power law, user laws), each with its own nucleation threshold."""
+    energetic law (the relaxed phase-transforming beam), the rate-independent frictional law, the
+    rate-dependent laws without thresholds (a drag φ(ṡ) continuous through φ(0) = 0: viscous
+    with ``thresholds = "none"``, power law, user laws), each with its own nucleation threshold,
+    and the viscous law with frictional thresholds (:func:`sharp_kinetics`)."""
     if not isinstance(beam.bending, PhaseTransformingBending):
         raise DynelasticaError('dynamics.boundaries = "sharp" needs a phase-transforming bending law')
     if kinetics is None:
@@ -206,7 +209,7 @@ def _check_sharp(beam, kinetics) -> None:
             'dynamics.boundaries = "sharp" nucleates at the clamp at the law\'s own threshold; '
             f"nucleation = {type(kinetics.nucleation).__name__} needs the cells"
         )
-    if isinstance(kinetics.law, AbstractRateIndependentLaw):
+    if isinstance(kinetics.law, AbstractRateIndependentLaw) or _moves_as_frictional(kinetics.law):
         return
     thresholds = kinetics.law.static_driving_forces(beam.bending)
     traced = any(isinstance(f, jax.core.Tracer) for f in thresholds)
@@ -214,10 +217,31 @@ def _check_sharp(beam, kinetics) -> None:
         not traced and np.any(np.asarray(thresholds) != 0)
     ):
         raise DynelasticaError(
-            'dynamics.boundaries = "sharp" takes a rate-dependent law without thresholds (f_m = f_M = 0); '
+            'dynamics.boundaries = "sharp" takes a rate-dependent law without thresholds (f_m = f_M = 0) '
+            'or with the wells\' own (viscous with thresholds = "frictional"); '
             f"{type(kinetics.law).__name__}'s are ({float(thresholds[0]):.4g}, {float(thresholds[1]):.4g}) "
-            'aJ/nm (viscous with thresholds = "frictional" keeps the cells)'
+            "aJ/nm (use the cells)"
         )
+
+
+def _moves_as_frictional(law) -> bool:
+    """Whether a rate-dependent law's thresholds are the wells' own, f_m and f_M (decided by the
+    law's static field, not by traced values): viscous with ``thresholds = "frictional"``."""
+    return isinstance(law, Viscous) and law.thresholds == "frictional"
+
+
+def sharp_kinetics(kinetics: PhaseKinetics | None) -> PhaseKinetics | None:
+    """The kinetics a sharp boundary moves by: ``kinetics`` itself, but for a viscous law with
+    frictional thresholds, which moves it as the frictional law. Its overstress f − f_M > 0 needs
+    |M| > M_M at the boundary, where the smooth well no longer exists, and f < f_m needs |M| < M_m,
+    where the rippled one does not; well destruction wins (docs/kinetics.md §1). A sharp boundary
+    sees the moment where it is, so it is at rest or moves at a threshold, and η never acts: the
+    frictional law's step, compiled once for both. (The cells see a cell's mean moment, which may
+    pass M_M by half the moment's drop across the cell, and there the drag acts: an O(h) difference,
+    docs/benchmarks.md, "Phase boundaries: the viscoplastic law's sharp boundary".)"""
+    if kinetics is not None and _moves_as_frictional(kinetics.law):
+        return PhaseKinetics(Frictional(), kinetics.nucleation)
+    return kinetics
 
 
 def require_cells(system: MechanicalSystem, what: str) -> None:
