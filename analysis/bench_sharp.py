@@ -26,9 +26,11 @@ dynelastica/_dynamics/implicit_sharp.py). Printed, each part measured in this ru
    frictional thresholds) against the frictional law: the cells on each of
    ``--viscoplastic-elements``, the sharp boundary on the first; each run's deviation and D/area,
    and how far the two laws' runs are apart.
+6. runs/kinetics_three_point_cycle_frictional.toml (three-point half model, 12 elements), cells and
+   sharp: deviation from the static loop, the whole tube's dissipation over the static loop area.
 
 Usage: python analysis/bench_sharp.py [--elements 4 8 16] [--steps 200] [--ramp-elements 12 24]
-       [--per-period 400] [--ring-elements 4 8 16 32] [--rtol 1e-10] [--parts cost ramp ring friction viscoplastic]
+       [--per-period 400] [--ring-elements 4 8 16 32] [--rtol 1e-10] [--parts cost ramp ring friction viscoplastic three-point]
        [--friction-durations 8e4 3.2e5 1.28e6] [--viscoplastic-elements 12 24 48]
 """
 
@@ -207,6 +209,55 @@ def viscoplastic(duration, meshes, eta=1.0) -> None:
             )
 
 
+def three_point(representations=("cells", "sharp")) -> None:
+    """runs/kinetics_three_point_cycle_frictional.toml (the half model, 12 elements; its rippled
+    region grows from the symmetry plane at s = 0) with each representation: deviation from the
+    static loop, the whole tube's boundary dissipation against the static loop area."""
+    import pathlib
+
+    bending = d.PhaseTransformingBending.from_tube(TUBE)
+    path = pathlib.Path(__file__).resolve().parent.parent / "runs/kinetics_three_point_cycle_frictional.toml"
+    text = path.read_text()
+    print(
+        "6. three-point frictional cycle 0 → 20 → 0 nm over 8e4 ps (runs/kinetics_three_point_cycle_frictional.toml,"
+        " 12 elements on the half model, Δt = 3.125 ps): largest deviation from the static loop (central force"
+        " of its peak, rippled length of the whole tube of ℓ = 112 nm), boundary dissipation of the whole tube"
+        " (twice the half model's) / static loop area (f_M − f_m) × max rippled length, energy audit, wall time"
+        " (the first run of each structure, compilation included)"
+    )
+    print(
+        f"{'boundaries':>10} {'status':>9} {'force err':>9} {'ℓ err':>9} {'D/area':>7} {'audit':>8} {'wall s':>6}"
+    )
+    from kinetics_study import audit
+
+    for boundaries in representations:
+        scene = d.parse_scene(
+            text.replace('solver = "implicit"', f'solver = "implicit"\nboundaries = "{boundaries}"')
+        )
+        start = time.perf_counter()
+        result = d.solve_scene(scene)
+        wall = time.perf_counter() - start
+        if result.status.value != "complete":
+            print(f"{boundaries:>10} {result.status.value:>9} {result.message[:120]}")
+            continue
+        static, p = result.static, result.path
+        force = float(np.max(np.abs(np.asarray(p["force"]) - np.asarray(static.force)))) / float(
+            np.max(np.abs(np.asarray(static.force)))
+        )
+        rippled = (
+            float(np.max(np.abs(np.asarray(p["rippled_length"]) - np.asarray(static.rippled_length)))) / 112.0
+        )
+        area = float(bending.max_driving_force - bending.min_driving_force) * float(
+            np.max(static.rippled_length)
+        )
+        booked = 2.0 * float(np.asarray(result.trajectory.outputs["phase_dissipated"])[-1])
+        print(
+            f"{boundaries:>10} {result.status.value:>9} {force:9.3e} {rippled:9.3e} {booked / area:7.4f}"
+            f" {audit(result):8.1e} {wall:6.1f}",
+            flush=True,
+        )
+
+
 def _mode_1(system):
     """``outputs`` for ``d.simulate``: the linear mode-1 coordinate a₁ = φ₁ᵀM(q − q_rest)/(φ₁ᵀMφ₁),
     in nm of tip deflection (the higher modes, mass-orthogonal to φ₁, drop out to first order)."""
@@ -282,7 +333,7 @@ def main() -> None:
     parser.add_argument(
         "--parts",
         nargs="+",
-        choices=("cost", "ramp", "ring", "friction", "viscoplastic"),
+        choices=("cost", "ramp", "ring", "friction", "viscoplastic", "three-point"),
         default=["cost", "ramp", "ring"],
     )
     parser.add_argument(
@@ -302,6 +353,8 @@ def main() -> None:
         friction(args.friction_durations, args.ramp_elements[0])
     if "viscoplastic" in args.parts:
         viscoplastic(args.friction_durations[-1], args.viscoplastic_elements)
+    if "three-point" in args.parts:
+        three_point()
 
 
 if __name__ == "__main__":

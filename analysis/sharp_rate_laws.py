@@ -12,7 +12,7 @@ The 20-walled cantilever cycle 0 → 40 → 0 nN at ℓ = 112 nm (tube 150 nm, i
    its rate → 0 limit (the static energetic cycle) and the run time, warm, one process.
 
 Prints markdown tables. Run times exclude compilation (each structure is run once before it is
-timed). Usage: python analysis/sharp_rate_laws.py [--quick] [--parts order drag power slow]
+timed). Usage: python analysis/sharp_rate_laws.py [--quick] [--parts order drag power slow] [--dt 62.5 …]
 """
 
 from __future__ import annotations
@@ -133,9 +133,13 @@ def main():
     parser.add_argument(
         "--parts", nargs="+", choices=parts, default=list(parts), help="parts 1–4 (default: all)"
     )
+    parser.add_argument(
+        "--dt", type=float, nargs="+", help="part 1's steps, ps (default 62.5 31.25 15.625 7.8125 3.90625)"
+    )
     args = parser.parse_args()
     if "order" in args.parts:
-        time_order([31.25, 15.625, 7.8125] if args.quick else [62.5, 31.25, 15.625, 7.8125, 3.90625])
+        default = [31.25, 15.625, 7.8125] if args.quick else [62.5, 31.25, 15.625, 7.8125, 3.90625]
+        time_order(args.dt or default)
     if "drag" in args.parts:
         drag_limit([3.0, 0.03] if args.quick else [3.0, 0.3, 0.03, 0.003])
     if "power" in args.parts:

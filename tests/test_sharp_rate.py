@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 
+import jax
 import numpy as np
 import pytest
 from test_kinetics_dynamics import SCENE, audit
@@ -80,3 +81,8 @@ def test_sharp_rate_dependent_laws_with_other_thresholds_than_the_wells_keep_the
     # (test_sharp.py); thresholds inside them are not implemented
     with pytest.raises(d.DynelasticaError, match="without thresholds"):
         d.dynamic_beam(TUBE, _InnerThresholds(1.0), 200.0, 4, boundaries="sharp")
+    # thresholds traced (a system built under jit) cannot be checked: refused, not taken for 0
+    with pytest.raises(d.DynelasticaError, match="traced"):
+        jax.jit(
+            lambda eta: d.dynamic_beam(TUBE, _InnerThresholds(eta), 200.0, 4, boundaries="sharp").damping
+        )(1.0)

@@ -212,10 +212,14 @@ def _check_sharp(beam, kinetics) -> None:
     if isinstance(kinetics.law, AbstractRateIndependentLaw) or _moves_as_frictional(kinetics.law):
         return
     thresholds = kinetics.law.static_driving_forces(beam.bending)
-    traced = any(isinstance(f, jax.core.Tracer) for f in thresholds)
-    if getattr(kinetics.law, "thresholds", "none") != "none" or (
-        not traced and np.any(np.asarray(thresholds) != 0)
-    ):
+    if any(isinstance(f, jax.core.Tracer) for f in thresholds):
+        # the step would take them for 0 (a rate law's sharp boundary moves by the drag alone)
+        raise DynelasticaError(
+            'dynamics.boundaries = "sharp" needs a rate-dependent law\'s thresholds as concrete values, '
+            f"known to be 0; {type(kinetics.law).__name__}'s are traced (build the system outside "
+            "jit/vmap, or use the cells)"
+        )
+    if getattr(kinetics.law, "thresholds", "none") != "none" or np.any(np.asarray(thresholds) != 0):
         raise DynelasticaError(
             'dynamics.boundaries = "sharp" takes a rate-dependent law without thresholds (f_m = f_M = 0) '
             'or with the wells\' own (viscous with thresholds = "frictional"); '
