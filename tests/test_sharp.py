@@ -1,4 +1,4 @@
-"""The sharp phase boundary of the energetic and frictional laws (dynelastica/_beam/sharp.py, _dynamics/implicit_sharp.py)."""
+"""The sharp phase boundary of the energetic, frictional and viscoplastic laws (dynelastica/_beam/sharp.py, _dynamics/implicit_sharp.py)."""
 
 from __future__ import annotations
 
@@ -145,7 +145,7 @@ def test_a_sharp_frictional_boundary_is_pinned_after_the_peak_and_books_what_it_
     """The frictional law's boundary by the step's return mapping (implicit_sharp.py ``solve``): at
     rest (ξ held) until the driving force it leaves passes f_M or f_m, then moving at that threshold,
     f_threshold Δs_b booked in phase_dissipated."""
-    r = frictional_cycle("frictional")
+    r = sharp_cycle("frictional")
     assert r.status == d.Status.COMPLETE
     rippled = np.asarray(r.path["rippled_length"])
     # unloading from the peak (path point 20) the boundary stays on its material point, exactly,
@@ -171,7 +171,7 @@ def test_a_sharp_frictional_boundary_is_pinned_after_the_peak_and_books_what_it_
 
 
 @functools.cache
-def frictional_cycle(law: str, kinetics: str = ""):
+def sharp_cycle(law: str, kinetics: str = ""):
     """The cantilever cycle of test_kinetics_dynamics.py over 4e4 ps with a sharp boundary."""
     text = SCENE.format(law=law, duration=4e4).replace("saves = 41", 'saves = 41\nboundaries = "sharp"')
     return run_dynamic(d.parse_scene(text + kinetics))
@@ -181,9 +181,10 @@ def test_a_viscous_law_with_the_wells_thresholds_moves_a_sharp_boundary_as_the_f
     """Its overstress f − f_M > 0 would need |M| > M_M at the boundary, where well destruction wins
     (system.py ``sharp_kinetics``): the frictional law's step, the same run to every bit (the cells,
     which see a cell's mean moment, differ by O(h): docs/benchmarks.md)."""
-    viscoplastic = frictional_cycle("viscous", '\n[kinetics]\neta = 1.0\nthresholds = "frictional"\n')
-    reference = frictional_cycle("frictional")
+    viscoplastic = sharp_cycle("viscous", '\n[kinetics]\neta = 1.0\nthresholds = "frictional"\n')
+    reference = sharp_cycle("frictional")
     assert viscoplastic.status == reference.status == d.Status.COMPLETE
+    assert viscoplastic.scene.law == "viscous"  # the result keeps the user's law
     for key in ("deflection", "rippled_length", "force"):
         np.testing.assert_array_equal(viscoplastic.path[key], reference.path[key])
     np.testing.assert_array_equal(

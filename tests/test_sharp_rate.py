@@ -15,7 +15,7 @@ from test_kinetics_dynamics import SCENE, audit
 
 import dynelastica as d
 from dynelastica._scene.run_dynamic import run_dynamic
-from kinetics import Viscous
+from kinetics import UserLaw, Viscous
 
 TUBE = d.Tube.from_preset("20-walled")
 
@@ -86,3 +86,9 @@ def test_sharp_rate_dependent_laws_with_other_thresholds_than_the_wells_keep_the
         jax.jit(
             lambda eta: d.dynamic_beam(TUBE, _InnerThresholds(eta), 200.0, 4, boundaries="sharp").damping
         )(1.0)
+    # while constant ones (the literal 0 of the threshold-free laws) are taken under jit too
+    for law in (Viscous, lambda eta: UserLaw(drag=lambda v: eta * v)):
+        built = jax.jit(
+            lambda eta, law=law: d.dynamic_beam(TUBE, law(eta), 200.0, 4, boundaries="sharp").damping
+        )
+        assert float(built(1.0)) == 0.0

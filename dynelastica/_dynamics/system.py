@@ -211,13 +211,14 @@ def _check_sharp(beam, kinetics) -> None:
         )
     if isinstance(kinetics.law, AbstractRateIndependentLaw) or _moves_as_frictional(kinetics.law):
         return
-    thresholds = kinetics.law.static_driving_forces(beam.bending)
+    with jax.ensure_compile_time_eval():  # constant thresholds (a literal 0) stay concrete under jit
+        thresholds = kinetics.law.static_driving_forces(beam.bending)
     if any(isinstance(f, jax.core.Tracer) for f in thresholds):
         # the step would take them for 0 (a rate law's sharp boundary moves by the drag alone)
         raise DynelasticaError(
             'dynamics.boundaries = "sharp" needs a rate-dependent law\'s thresholds as concrete values, '
             f"known to be 0; {type(kinetics.law).__name__}'s are traced (build the system outside "
-            "jit/vmap, or use the cells)"
+            "jit, or use the cells)"
         )
     if getattr(kinetics.law, "thresholds", "none") != "none" or np.any(np.asarray(thresholds) != 0):
         raise DynelasticaError(
@@ -231,7 +232,7 @@ def _check_sharp(beam, kinetics) -> None:
 def _moves_as_frictional(law) -> bool:
     """Whether a rate-dependent law's thresholds are the wells' own, f_m and f_M (decided by the
     law's static field, not by traced values): viscous with ``thresholds = "frictional"``."""
-    return isinstance(law, Viscous) and law.thresholds == "frictional"
+    return type(law) is Viscous and law.thresholds == "frictional"  # a subclass may change them
 
 
 def sharp_kinetics(kinetics: PhaseKinetics | None) -> PhaseKinetics | None:
@@ -240,7 +241,8 @@ def sharp_kinetics(kinetics: PhaseKinetics | None) -> PhaseKinetics | None:
     |M| > M_M at the boundary, where the smooth well no longer exists, and f < f_m needs |M| < M_m,
     where the rippled one does not; well destruction wins (docs/kinetics.md §1). A sharp boundary
     sees the moment where it is, so it is at rest or moves at a threshold, and η never acts: the
-    frictional law's step, compiled once for both. (The cells see a cell's mean moment, which may
+    frictional law's step, compiled once for both; messages that name the system's law then name
+    the frictional one (the results keep the scene's). (The cells see a cell's mean moment, which may
     pass M_M by half the moment's drop across the cell, and there the drag acts: an O(h) difference,
     docs/benchmarks.md, "Phase boundaries: the viscoplastic law's sharp boundary".)"""
     if kinetics is not None and _moves_as_frictional(kinetics.law):
