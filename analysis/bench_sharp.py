@@ -39,6 +39,7 @@ from __future__ import annotations
 import argparse
 import functools
 import itertools
+import pathlib
 import time
 
 import jax
@@ -213,7 +214,7 @@ def three_point(representations=("cells", "sharp")) -> None:
     """runs/kinetics_three_point_cycle_frictional.toml (the half model, 12 elements; its rippled
     region grows from the symmetry plane at s = 0) with each representation: deviation from the
     static loop, the whole tube's boundary dissipation against the static loop area."""
-    import pathlib
+    from kinetics_study import audit
 
     bending = d.PhaseTransformingBending.from_tube(TUBE)
     path = pathlib.Path(__file__).resolve().parent.parent / "runs/kinetics_three_point_cycle_frictional.toml"
@@ -228,8 +229,6 @@ def three_point(representations=("cells", "sharp")) -> None:
     print(
         f"{'boundaries':>10} {'status':>9} {'force err':>9} {'ℓ err':>9} {'D/area':>7} {'audit':>8} {'wall s':>6}"
     )
-    from kinetics_study import audit
-
     for boundaries in representations:
         scene = d.parse_scene(
             text.replace('solver = "implicit"', f'solver = "implicit"\nboundaries = "{boundaries}"')
