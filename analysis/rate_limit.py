@@ -13,13 +13,13 @@ The error is the largest deviation over the path points, so it is only as good a
 short force transient between two points is missed. ``--points N`` resamples every path segment at N
 points (the vertices are unchanged) to measure it densely (docs/benchmarks.md used 100).
 
-``--elements N``, ``--boundaries sharp`` and ``--dt PS`` override the scenes' mesh, phase-boundary
-representation (issue 13: the sharp boundary of the energetic law) and time step, for the mesh and
-step checks of a row; the results file's name then carries them
-(rate_limit_<scene>_<boundaries><N>[_dt<PS>].json).
+``--elements N``, ``--boundaries sharp``, ``--dt PS`` and ``--contact-stiffness K`` override the
+scenes' mesh, phase-boundary representation (issue 13: the sharp boundary of the energetic law), time
+step and contact penalty (nN/nm), for the mesh, step and contact checks of a row; the results file's
+name then carries them (rate_limit_<scene>_<boundaries><N>[_dt<PS>][_k<K>].json).
 
 Usage: python analysis/rate_limit.py [SCENES] [--durations 1e4 4e4 1.6e5] [--points N]
-    [--elements N] [--boundaries cells|sharp] [--dt PS] [--out docs/figures/rate_limit.png]
+    [--elements N] [--boundaries cells|sharp] [--dt PS] [--contact-stiffness K] [--out docs/figures/rate_limit.png]
 """
 
 from __future__ import annotations
@@ -77,6 +77,12 @@ def main() -> None:
     parser.add_argument("--elements", type=int, default=None, help="elements (default: the scene's)")
     parser.add_argument("--boundaries", choices=("cells", "sharp"), default=None)
     parser.add_argument("--dt", type=float, default=None, help="time step, ps (default: the scene's)")
+    parser.add_argument(
+        "--contact-stiffness",
+        type=float,
+        default=None,
+        help="nN/nm (default: the scene's, dynamics.contact_stiffness)",
+    )
     parser.add_argument("--out", default=str(ROOT / "docs" / "figures" / "rate_limit.png"))
     parser.add_argument("--plot-only", action="store_true", help="draw the figure from analysis/results only")
     args = parser.parse_args()
@@ -102,10 +108,13 @@ def main() -> None:
             overrides["boundaries"] = args.boundaries
         if args.dt is not None:
             overrides["dt"] = args.dt
+        if args.contact_stiffness is not None:
+            overrides["contact_stiffness"] = args.contact_stiffness
         if overrides:
             base = dataclasses.replace(base, dynamic=dataclasses.replace(base.dynamic, **overrides))
             name += f"_{base.dynamic.boundaries}{base.dynamic.elements}"
             name += f"_dt{args.dt:g}" if args.dt is not None else ""
+            name += f"_k{args.contact_stiffness:g}" if args.contact_stiffness is not None else ""
         rows = []
         for duration in args.durations:
             spec = dataclasses.replace(base.dynamic, duration=duration, progress=False)
