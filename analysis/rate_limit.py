@@ -19,13 +19,15 @@ step and contact penalty (nN/nm), for the mesh, step and contact checks of a row
 name then carries them (rate_limit_<scene>_<boundaries><N>[_dt<PS>][_k<K>].json).
 
 Usage: python analysis/rate_limit.py [SCENES] [--durations 1e4 4e4 1.6e5] [--points N]
-    [--elements N] [--boundaries cells|sharp] [--dt PS] [--contact-stiffness K] [--out docs/figures/rate_limit.png]
+    [--elements N] [--boundaries cells|sharp] [--dt PS] [--contact-stiffness K] [--at-measured]
+    [--out docs/figures/rate_limit.png]
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import itertools
 import json
 import pathlib
 import time
@@ -45,23 +47,44 @@ def _vertices(values: np.ndarray) -> np.ndarray:
     return values[np.concatenate([[0], 1 + np.flatnonzero(corner), [values.size - 1]])]
 
 
-def errors(result) -> dict[str, float]:
+def _at_measured(prescribed, measured, values):
+    """The static ``values`` (on the ``prescribed`` deflections of the path) at the ``measured``
+    deflections instead: linear interpolation on each monotone piece of the path (the loading and
+    unloading branches apart)."""
+    out = np.empty_like(values)
+    direction = np.sign(np.diff(prescribed))
+    vertices = [0, *(np.flatnonzero(direction[1:] != direction[:-1]) + 1), prescribed.size - 1]
+    for start, end in reversed(list(itertools.pairwise(vertices))):  # a vertex: its earlier piece's
+        piece = np.arange(start, end + 1)
+        order = np.argsort(prescribed[piece])
+        out[piece] = np.interp(measured[piece], prescribed[piece][order], values[piece][order])
+    return out
+
+
+def errors(result, at_measured: bool = False) -> dict[str, float]:
+    """Largest deviations from the static solution along the path. With ``at_measured`` (a
+    deflection-controlled path) the static force and rippled length are taken at the deflection
+    the beam reached instead of the prescribed one, which its contact's penalty springs fall short
+    of (docs/benchmarks.md, "the sharp boundary's rate → 0 three-point")."""
     scene, path, static = result.scene, result.path, result.static
     n = len(path["force"])
     ell = scene.geometry.get("load_at", scene.geometry.get("length"))
+    rippled = np.asarray(static.rippled_length)[:n]
     if scene.path.control == "force":
         measured, reference = path["deflection"], np.asarray(static.deflection)[:n]
         name = "deflection"
     else:
         measured, reference = path["force"], np.asarray(static.force)[:n]
         name = "force"
+        if at_measured:
+            prescribed, reached = np.asarray(static.deflection)[:n], np.asarray(path["deflection"])
+            reference = _at_measured(prescribed, reached, reference)
+            rippled = _at_measured(prescribed, reached, rippled)
     peak = np.max(np.abs(reference))
     return {
         "quantity": name,
         "error": float(np.max(np.abs(measured - reference)) / peak),
-        "rippled": float(
-            np.max(np.abs(path["rippled_length"] - np.asarray(static.rippled_length)[:n])) / ell
-        ),
+        "rippled": float(np.max(np.abs(path["rippled_length"] - rippled)) / ell),
     }
 
 
@@ -82,6 +105,11 @@ def main() -> None:
         type=float,
         default=None,
         help="nN/nm (default: the scene's, dynamics.contact_stiffness)",
+    )
+    parser.add_argument(
+        "--at-measured",
+        action="store_true",
+        help="deflection control: compare at the deflection the beam reached, not the prescribed one",
     )
     parser.add_argument("--out", default=str(ROOT / "docs" / "figures" / "rate_limit.png"))
     parser.add_argument("--plot-only", action="store_true", help="draw the figure from analysis/results only")
@@ -115,6 +143,7 @@ def main() -> None:
             name += f"_{base.dynamic.boundaries}{base.dynamic.elements}"
             name += f"_dt{args.dt:g}" if args.dt is not None else ""
             name += f"_k{args.contact_stiffness:g}" if args.contact_stiffness is not None else ""
+        name += "_measured" if args.at_measured else ""
         rows = []
         for duration in args.durations:
             spec = dataclasses.replace(base.dynamic, duration=duration, progress=False)
@@ -122,7 +151,7 @@ def main() -> None:
             if result.status != "complete":  # a partial path would understate the error
                 print(f"| {name} | {duration:.3g} | {result.status} | | | | |", flush=True)
                 continue
-            e = errors(result)
+            e = errors(result, args.at_measured)
             peak = float(np.max(np.abs(base.path.values)))
             rate = 2 * peak / duration  # path units per ps (a cycle 0 → peak → 0)
             rows.append((rate, e["error"], e["rippled"]))
