@@ -143,7 +143,8 @@ def main() -> None:
             name += f"_{base.dynamic.boundaries}{base.dynamic.elements}"
             name += f"_dt{args.dt:g}" if args.dt is not None else ""
             name += f"_k{args.contact_stiffness:g}" if args.contact_stiffness is not None else ""
-        name += "_measured" if args.at_measured else ""
+        at_measured = args.at_measured and base.path.control == "deflection"  # force control: no-op
+        name += "_measured" if at_measured else ""
         rows = []
         for duration in args.durations:
             spec = dataclasses.replace(base.dynamic, duration=duration, progress=False)
@@ -151,7 +152,7 @@ def main() -> None:
             if result.status != "complete":  # a partial path would understate the error
                 print(f"| {name} | {duration:.3g} | {result.status} | | | | |", flush=True)
                 continue
-            e = errors(result, args.at_measured)
+            e = errors(result, at_measured)
             peak = float(np.max(np.abs(base.path.values)))
             rate = 2 * peak / duration  # path units per ps (a cycle 0 → peak → 0)
             rows.append((rate, e["error"], e["rippled"]))

@@ -134,12 +134,15 @@ def main():
         "--parts", nargs="+", choices=parts, default=list(parts), help="parts 1–4 (default: all)"
     )
     parser.add_argument(
-        "--dt", type=float, nargs="+", help="part 1's steps, ps (default 62.5 31.25 15.625 7.8125 3.90625)"
+        "--dt",
+        type=float,
+        nargs="+",
+        help="part 1's steps, ps, taken coarse to fine (default 62.5 … 3.90625; 31.25 … 7.8125 with --quick)",
     )
     args = parser.parse_args()
     if "order" in args.parts:
         default = [31.25, 15.625, 7.8125] if args.quick else [62.5, 31.25, 15.625, 7.8125, 3.90625]
-        time_order(args.dt or default)
+        time_order(sorted(args.dt or default, reverse=True))  # each Δt against the next finer
     if "drag" in args.parts:
         drag_limit([3.0, 0.03] if args.quick else [3.0, 0.3, 0.03, 0.003])
     if "power" in args.parts:
