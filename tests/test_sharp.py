@@ -12,7 +12,7 @@ import pytest
 from test_kinetics_dynamics import SCENE, audit, deviation
 
 import dynelastica as d
-from dynelastica._beam import sharp
+from dynelastica._beam import sharp, sharp_terms, small
 from dynelastica._dynamics.implicit import ImplicitMidpoint
 from dynelastica._dynamics.initial import mode_state, transverse_modes
 from dynelastica._scene.run_dynamic import run_dynamic
@@ -207,3 +207,55 @@ def test_sharp_boundaries_are_refused_where_they_are_not_implemented():
     y0 = d.initial_state(system, mode_state(system.beam, 1, 25.0))
     with pytest.raises(d.DynelasticaError, match="needs the implicit solver"):
         d.simulate(system, y0, 10.0, saves=2, progress=False)
+
+
+def test_the_step_terms_of_the_split_element_are_the_whole_energy_s_derivatives():
+    # midpoint_terms splits U into the elements outside the split one and the split element's own
+    # (one vmapped pass, its Hessians kept for the Jacobian); against AD of the whole sharp energy
+    # (the step's formulation before): measured 1e-14 of each term's largest entry or less (9.8e-15,
+    # ∇_qU at x_mid; the Hessian 6.4e-16)
+    beam = sharp_system().beam
+    q0 = mode_state(beam, 1, 25.0)
+    b = sharp.SharpBoundary(1.0, 0, jnp.array([0.547, 6e-6, -1.6e-4, 3e-4]))  # near its least energy
+    q1 = q0 + 1e-2 * jnp.sin(jnp.arange(q0.size))
+    z0, z1 = b.z, b.z + jnp.array([2e-3, 1e-6, -2e-6, 1e-6])
+
+    @jax.jit
+    def both(q0, q1, z0, z1):
+        def energy(q, z):
+            return sharp.sharp_energy(beam, q, sharp.SharpBoundary(b.active, b.element, z))
+
+        q_mid, dq = 0.5 * (q0 + q1), q1 - q0
+        gradient = jax.grad(energy, (0, 1))
+        (grad_q, _), (k_dq, kz_dq) = jax.jvp(gradient, (q_mid, 0.5 * (z0 + z1)), (dq, 0 * z0))
+        u1, (grad_q1, rz) = jax.value_and_grad(energy, (0, 1))(q1, z1)
+        dofs = sharp.element_dofs(beam, q1, b.index).reshape(-1)
+        hess = jax.hessian(lambda y: sharp.split_energy(beam, y[:8].reshape(2, 4), y[8:]))(
+            jnp.concatenate([dofs, z1])
+        )
+        whole = (grad_q, k_dq, kz_dq, u1, grad_q1, rz, hess)
+        return sharp_terms.midpoint_terms(beam, b, (q0, z0), (q1, z1)), whole
+
+    terms, whole = both(q0, q1, z0, z1)
+    for got, want in zip(terms, whole, strict=True):
+        got = got[1] if got.ndim == 3 else got  # the Hessians: the one at x1
+        scale = float(jnp.max(jnp.abs(want)))
+        assert scale > 0
+        assert float(jnp.max(jnp.abs(got - want))) < 1e-13 * scale
+
+
+def test_small_symmetric_solves_take_cholesky_where_positive_definite_and_the_modulus_elsewhere():
+    rng = np.random.default_rng(0)
+    a = rng.normal(size=(4, 4))
+    spd = a @ a.T + 0.5 * np.eye(4)
+    indefinite = spd - 3.0 * np.eye(4)  # some eigenvalues negative
+    for m in (spd, indefinite):
+        scale = 1.0 / np.sqrt(np.abs(np.diag(m)))
+        m = scale[:, None] * m * scale[None, :]  # unit diagonal in modulus, as the callers pass it
+        b = rng.normal(size=4)
+        w, v = np.linalg.eigh(m)
+        want = v @ ((v.T @ b) / np.abs(w))  # |m|⁻¹ b
+        got = np.asarray(jax.jit(small.modulus_solve)(jnp.asarray(m), jnp.asarray(b)))
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * np.max(np.abs(want)))
+    x, ok = small.cholesky_solve(jnp.asarray(indefinite / np.max(np.abs(np.diag(indefinite)))), jnp.ones(4))
+    assert not bool(ok)  # an indefinite matrix is reported, not solved

@@ -41,6 +41,7 @@ import jax.numpy as jnp
 from jaxtyping import Array
 
 from .mesh import GAUSS_WEIGHTS, GAUSS_XI, hermite_basis, stretch_and_curvature
+from .small import saddle_free_step, small_product
 
 #: ξ is kept in [X_MIN, 1 − X_MIN] (a sub-element of zero length has no energy); at s = 0 a
 #: boundary waits at X_MIN h (5e-4 nm on 50 nm elements) before it nucleates
@@ -93,20 +94,6 @@ class SharpBoundary(eqx.Module):
 
 #: the unit Hermite basis's N' and N'' at the Gauss points, (4, 4) each (numpy constants, not traced)
 _, _UNIT_DN, _UNIT_D2N = hermite_basis(GAUSS_XI, 1.0)
-
-
-def small_product(a, b):
-    """a @ b for the few-by-few arrays of the split element, as a broadcast product and a sum (a
-    vector is a row on the left, a column on the right). XLA's CPU backend hands each dot to a YNN
-    kernel whose call costs far more than such a product; as products the sums fuse with what is
-    around them. Measured (viscous law, 6 elements, 1280 steps, warm): the sharp run 3.73 → 1.66 s
-    (2.01 s with the dots kept and every YNN fusion off, where the cells' run took 0.77 s, 0.75 s
-    with them); docs/benchmarks.md, "the sharp step without YNN dot kernels"."""
-    if a.ndim == 1:
-        return jnp.sum(a * b) if b.ndim == 1 else jnp.sum(a[:, None] * b, axis=0)
-    if b.ndim == 1:
-        return jnp.sum(a * b[None, :], axis=1)
-    return jnp.sum(a[:, :, None] * b[None, :, :], axis=1)
 
 
 def _cubic(xi, length):
@@ -199,15 +186,23 @@ def branch_element_stiffness(beam, q, boundary: SharpBoundary):
     return beam.element_stiffness(q, bending_density=density)
 
 
-def sharp_energy(beam, q, boundary: SharpBoundary):
-    """U(q, z), aJ: the elements before the boundary's on the rippled branch, those after it on the
-    smooth one, its own split (active) or smooth (the boundary on its first node)."""
+def outside_energy(beam, q, boundary: SharpBoundary):
+    """U(q), aJ, of every element but the split one: the elements before the boundary's on the
+    rippled branch, those after it on the smooth one (its own smooth where it is not split)."""
     smooth, rippled = branch_element_energies(beam, q)
     e = jnp.arange(beam.mesh.elements)
     k = boundary.index
     plain = jnp.sum(jnp.where(e < k, rippled, smooth))
-    own = split_energy(beam, element_dofs(beam, q, jnp.minimum(k, beam.mesh.elements - 1)), boundary.z)
-    return plain + jnp.where(boundary.on, own - smooth[jnp.minimum(k, beam.mesh.elements - 1)], 0.0)
+    return plain - jnp.where(boundary.on, smooth[jnp.minimum(k, beam.mesh.elements - 1)], 0.0)
+
+
+def sharp_energy(beam, q, boundary: SharpBoundary):
+    """U(q, z), aJ: :func:`outside_energy` and the split element's (active), or its smooth energy
+    (the boundary on its first node)."""
+    own = split_energy(
+        beam, element_dofs(beam, q, jnp.minimum(boundary.index, beam.mesh.elements - 1)), boundary.z
+    )
+    return outside_energy(beam, q, boundary) + jnp.where(boundary.on, own, 0.0)
 
 
 def between_steps(beam, q, boundary: SharpBoundary, hold: bool = False) -> SharpBoundary:
@@ -247,17 +242,6 @@ def position(beam, q, boundary: SharpBoundary):
 def rippled_length(beam, q, boundary: SharpBoundary):
     """Reference length of rippled tube, nm: the rippled run [0, s_b]."""
     return position(beam, q, boundary)
-
-
-def saddle_free_step(g, hess, free):
-    """Newton step in Jacobi-scaled variables with the Hessian's eigenvalues in modulus (so it descends
-    also where the element energy is not convex in z), the variables where ``free`` is 0 held."""
-    g = g * free
-    hess = hess * free[:, None] * free[None, :] + jnp.diag(1.0 - free) * jnp.max(jnp.abs(jnp.diag(hess)))
-    scale = 1.0 / jnp.sqrt(jnp.maximum(jnp.abs(jnp.diag(hess)), 1e-300))
-    lam, vec = jnp.linalg.eigh(scale[:, None] * hess * scale[None, :])
-    lam = jnp.maximum(jnp.abs(lam), 1e-12 * jnp.max(jnp.abs(lam)))
-    return -scale * small_product(vec, small_product(scale * g, vec) / lam), g
 
 
 def _placed_energy(beam, dofs, force, potential):

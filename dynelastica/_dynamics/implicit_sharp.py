@@ -24,8 +24,8 @@ on the node; boundary_events moves it into the next element after the step).
 z lives in one element, so Newton condenses it there: that element's 8×8 block of J becomes
 c M_e + (h/2)(K_qq(x_mid) − K_qz(x_mid) K_zz(x1)⁻¹ K_zq(x1)) (not symmetric, so kept exact, not in
 modulus as the other elements' blocks: measured, the modulus there left Newton's linearisation 43 %
-off and its convergence linear), J stays block tridiagonal (O(N)), and the 12×12 Hessians of that
-element at x_mid and x1 are the extra pieces of an iteration.
+off and its convergence linear), J stays block tridiagonal (O(N)); the residual's 12×12 Hessians
+of that element at x_mid and x1 are the extra pieces of an iteration.
 
 A rate-dependent law's boundary (a drag φ continuous through φ(0) = 0) moves by f1 = φ(ṡ1), ṡ1
 the BDF2 speed at the step's end (:meth:`_SharpAttempt._bdf2`; the last step's mean speed rides in
@@ -52,9 +52,10 @@ from .._beam.sharp import (
     element_dofs,
     place,
     sharp_energy,
-    small_product,
     split_energy,
 )
+from .._beam.sharp_terms import midpoint_terms
+from .._beam.small import scaled_modulus_inverse, small_product
 from .banded import FACTORISATIONS
 from .newton import _Attempt, _newton, _Residual
 
@@ -63,6 +64,7 @@ class _SharpResidual(_Residual):
     rz: Array  # ∇_z U(q1, z1), aJ per unit of each z (held components 0)
     free: Array  # 1 where a component of z1 is free, 0 where it is held at a bound
     w: Array  # ∂g/∂z1: the discrete gradient's rank-one part in z
+    hess: Array  # (2, 12, 12): the split element's Hessian in (its 8 DOFs, z) at x_mid and x1
 
 
 class _SharpFactors(eqx.Module):
@@ -80,19 +82,6 @@ def _held(z, grad):
     static 47.8 nm)."""
     pushed = ((z[0] <= X_MIN) & (grad[0] > 0)) | ((z[0] >= 1.0 - X_MIN) & (grad[0] < 0))
     return jnp.ones(4).at[0].set(jnp.where(pushed, 0.0, 1.0))
-
-
-def _scaled_inverse(k):
-    """|K|⁻¹ by Jacobi scaling, the eigenvalues in modulus. Scaling: the internal node's stiffnesses
-    fall towards a node as powers of x̄, while the scaled matrix at the least energy keeps
-    eigenvalues 0.13–1.87 down to ξ = 1e-5 (8 elements, 20 nm). Modulus: a safeguard where z1 is
-    not at a minimum (the first version measured its exact direction taking ξ out of the element
-    while the energy pulled it in); at the least energy, where every iterate's z1 now is, K_zz is
-    positive definite and this is K_zz⁻¹."""
-    d = 1.0 / jnp.sqrt(jnp.maximum(jnp.abs(jnp.diag(k)), 1e-300))
-    w, v = jnp.linalg.eigh(d[:, None] * k * d[None, :])
-    w = jnp.maximum(jnp.abs(w), 1e-12 * jnp.max(jnp.abs(w)))
-    return d[:, None] * small_product(v / w[None, :], v.T) * d[None, :]
 
 
 def _clip(z):
@@ -147,10 +136,6 @@ class _SharpAttempt(_Attempt):
         law, bending = self._rate_law(), self.step.system.beam.bending
         length = self.step.system.beam.mesh.element_length
         return law.drag(self._speed(xi1), bending) * length * (xi1 - self.phase0.z[0])
-
-    def _energy(self, q, z):
-        b = self.phase0
-        return sharp_energy(self.step.system.beam, q, SharpBoundary(b.active, b.element, z))
 
     def start(self, predictor):
         # z0 is at its least energy at q0 (boundary_events); every later iterate's z1 at q1 (``advance``)
@@ -298,18 +283,14 @@ class _SharpAttempt(_Attempt):
 
         # g = e/(ΔqᵀMΔq), e = U(q1, z1) − U(q0, z0) − ∇_qU(x_mid)·Δq, and its derivatives, with
         # ∂e/∂q1 = ∇_qU(x1) − ∇_qU(x_mid) − ½ K_qq(x_mid) Δq, ∂e/∂z1 = ∇_zU(x1) − ½ K_zq(x_mid) Δq
-        # (one Hessian-vector product at x_mid, forward over reverse; measured, 8 elements: it compiles
-        # in 6.0 s against 7.0 s for reverse over reverse of e, the same run time within noise)
-        q_mid, dq = 0.5 * (q0 + q1), q1 - q0
-        gradient = jax.grad(self._energy, (0, 1))
-        (grad_q, _), (k_dq, kz_dq) = jax.jvp(gradient, (q_mid, 0.5 * (z0 + z1)), (dq, jnp.zeros_like(z1)))
-        u1, (grad_q1, rz) = jax.value_and_grad(self._energy, (0, 1))(q1, z1)
+        dq = q1 - q0
+        terms = midpoint_terms(system.beam, self.phase0, (q0, z0), (q1, z1))
+        grad_q, k_dq, kz_dq, u1, grad_q1, rz, hess = terms
         # a boundary moving at a driving force f dissipates f Δs_b: U1 + D in the energy balance, and
         # R_z = ∂(U1 + D)/∂z1 (ξ: f = −∂U/∂s_b); 0 for the energetic law and a pinned boundary
         length = system.beam.mesh.element_length
         rate_law = self._rate_law() is not None
-        # (decided at trace time: the energetic law's graph unchanged)
-        thresholds = system.kinetics is not None and not rate_law
+        thresholds = system.kinetics is not None and not rate_law  # at trace time
         du1_dz = rz  # ∂(U1 + D)/∂z1
         if thresholds:
             pull = jnp.where(self.pinned, 0.0, self.target * length)
@@ -337,7 +318,7 @@ class _SharpAttempt(_Attempt):
         fields = self._momentum_residual(q1, internal, g, m_dq, dg)
         fields["merit"] = fields["merit"] + 0.5 * jnp.sum((rz / length) ** 2)
         fields["floor"] = fields["floor"] * (fields["r"].size + 4) / fields["r"].size
-        return _SharpResidual(**fields, rz=rz, free=free, w=jnp.where(on, dg_z * free, 0.0))
+        return _SharpResidual(**fields, rz=rz, free=free, w=jnp.where(on, dg_z * free, 0.0), hess=hess)
 
     def factorise(self, x1, res: _SharpResidual):
         q1, z1 = x1
@@ -345,14 +326,8 @@ class _SharpAttempt(_Attempt):
         beam = system.beam
         q_mid = 0.5 * (self.q0 + q1)
 
-        def local(q, z):  # the split element's 12×12 Hessian in (its 8 DOFs, z)
-            dofs = element_dofs(beam, q, b.index)
-            return jax.hessian(lambda y: split_energy(beam, y[:8].reshape(2, 4), y[8:]))(
-                jnp.concatenate([dofs.reshape(-1), z])
-            )
-
-        # the q rows see z_mid = (z0 + z1)/2 at q_mid, the z rows z1 at q1
-        mid, end = jax.vmap(local)(jnp.stack([q_mid, q1]), jnp.stack([0.5 * (b.z + z1), z1]))
+        # the q rows see z_mid = (z0 + z1)/2 at q_mid, the z rows z1 at q1 (:meth:`evaluate`)
+        mid, end = res.hess[0], res.hess[1]
         free = res.free
         k_zz = end[8:, 8:]
         if self._rate_law() is not None:  # + Φ''(ξ1) = a h² φ'(ṡ1)/Δt (∞ at ṡ1 = 0 for φ ∝ |ṡ|^n, n < 1)
@@ -361,7 +336,7 @@ class _SharpAttempt(_Attempt):
             k_zz = k_zz.at[0, 0].add(jnp.minimum(jnp.nan_to_num(curvature, nan=big, posinf=big), big))
         k_zz = k_zz * (free[:, None] * free[None, :])
         k_zz = k_zz + jnp.diag((1.0 - free) * jnp.maximum(jnp.abs(jnp.diag(end[8:, 8:])), 1.0))
-        inverse = _scaled_inverse(jnp.where(b.on, k_zz, jnp.eye(4)))
+        inverse = scaled_modulus_inverse(jnp.where(b.on, k_zz, jnp.eye(4)))
         k_qz = jnp.where(b.on, mid[:8, 8:] * free[None, :], 0.0)
         k_zq = jnp.where(b.on, end[8:, :8] * free[:, None], 0.0)
         ke = branch_element_stiffness(beam, q_mid, b)
