@@ -4,8 +4,9 @@ XLA's CPU backend runs every HLO kernel as a thunk, and on arrays of 4 to 12 ent
 costs far more than its arithmetic (perf of the warm 8-element energetic sharp step, 2026-12-24:
 55 % of the samples in XLA's thunk runtime, 27 % in the kernels). The products here are broadcast
 sums that XLA fuses with what is around them, and the symmetric solves are unrolled on scalars
-(one fused kernel) instead of LAPACK calls (the same profile: 10 % in OpenBLAS's tridiagonal QR of
-the 4×4 eigendecompositions, more in their calls' allocations).
+(a 4×4 solve: 17 kernels of optimised HLO, measured, and no LAPACK call) instead of LAPACK's
+eigendecomposition (the same profile: 10 % in OpenBLAS, its largest entries the tridiagonal QR of
+the 4×4 eigendecompositions).
 """
 
 from __future__ import annotations
