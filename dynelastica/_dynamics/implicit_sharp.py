@@ -14,8 +14,9 @@ version solved R_z at mid-step, z1 = 2 z_mid − z0, and moved z1 to its least e
 that alternating error booked 4.6 % of U₀ in the 8-element 25 nm ring-down, nothing now.)
 
 Each iterate's z1 is the least energy of the split element at its q1 (:func:`place`, started from
-the lower-energy of the linearised update of z and the last internal node with the update's ξ), so
-every iterate lies on z1 = z*(q1) and Newton solves R_q(q1, z*(q1)) = 0; measured: with z1 updated
+the lower-energy of the linearised update of z and the last internal node with the update's ξ), the
+predictor's too (z0 placed at its q1: the Newton loop's first pass, ``first_in_loop``), so every
+iterate lies on z1 = z*(q1) and Newton solves R_q(q1, z*(q1)) = 0; measured: with z1 updated
 by the linearised step alone, the internal node's prediction near a node (u by −4e2 in one step)
 put Newton off the branch and it stalled, and placing only within 0.05 h of a node took 4.63
 Newton iterations a step against 3.71 (8 elements, 25 nm). Where ξ reaches a bound its element's
@@ -97,6 +98,11 @@ class _SharpAttempt(_Attempt):
 
     target: Array = 0.0  # aJ/nm: the driving force at which the boundary moves in this attempt
     pinned: Array = False  # ξ held at ξ0 (the internal node still free)
+    # the residual (its 12×12 Hessians) once in the graph: the predictor's is the Newton loop's first
+    # pass, with z placed at the predictor's q1 as every later iterate's (measured, energetic
+    # ring-down, 200 steps: XLA compiled in 0.69–0.94× the time; 4 / 8 / 16 elements 3.245 / 3.63 /
+    # 5.04 Newton iterations a step against 3.245 / 3.715 / 5.55 from (q1, z0))
+    first_in_loop = True
 
     def _rate_law(self):
         """The kinetic law where it is rate dependent (its boundary moves at ṡ = v(f)), else None."""
@@ -138,7 +144,8 @@ class _SharpAttempt(_Attempt):
         return law.drag(self._speed(xi1), bending) * length * (xi1 - self.phase0.z[0])
 
     def start(self, predictor):
-        # z0 is at its least energy at q0 (boundary_events); every later iterate's z1 at q1 (``advance``)
+        # z0 is at its least energy at q0 (boundary_events); every iterate's z1, the first one's
+        # included, at its q1 (``advance`` of a zero update in the Newton loop's first pass)
         return predictor, self.phase0.z
 
     def _placed(self, q1, guess):

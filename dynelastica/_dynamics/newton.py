@@ -33,6 +33,10 @@ class _Attempt(eqx.Module):
     t_mid: Array  # t0 + h/2
     c: Array  # 2/h + γ
     u0: Array  # U(q0, λ0)
+    # the predictor's residual evaluated in the Newton loop, not before it (:func:`_newton`): a
+    # residual dear to compile (implicit_sharp.py); the plain residual keeps it before the loop
+    # (measured, 8-element cells: 1.12× and 1.20× the step's run time in the loop)
+    first_in_loop = False
 
     def evaluate(self, q1) -> _Residual:
         """R(q1) and the pieces of its Jacobian beyond J_mid (fixed DOFs: rows 0)."""
@@ -115,11 +119,12 @@ class _Attempt(eqx.Module):
             y = y - z * jnp.where(jnp.abs(denominator) > 1e-12, jnp.sum(res.v * y) / denominator, 0.0)
         return -y
 
-    def line_search(self, q1, delta, res: _Residual):
+    def line_search(self, q1, delta, res: _Residual, initial=False):
         # Armijo backtracking on ½|R|² (slope rows in nN): stops the overshoot when Gauss points
         # cross a kink of the relaxed law (measured: full Newton steps diverge on the Maxwell
         # plateau, where w'' = 0, in the quasi-static test). The accepted trial's residual is the
         # next iteration's, so a full step costs one evaluation: (α, the new unknown, its residual).
+        # ``initial``: no residual yet, ``delta`` 0; the one trial is ``q1`` (:func:`_newton`).
         def shrink(state):
             alpha = 0.5 * state[0]
             x = self.advance(q1, alpha, delta)
@@ -128,46 +133,77 @@ class _Attempt(eqx.Module):
         def too_long(state):
             alpha, _, trial = state
             decrease = trial.merit <= (1.0 - 2e-4 * alpha) * res.merit + trial.floor
-            return (alpha > 1.0) | ((alpha > 1e-3) & ~decrease)
+            return (alpha > 1.0) | (jnp.logical_not(initial) & (alpha > 1e-3) & ~decrease)
 
         first = jax.tree_util.tree_map(jnp.zeros_like, res)
         first = eqx.tree_at(lambda x: x.merit, first, jnp.array(jnp.inf))
         return jax.lax.while_loop(too_long, shrink, (jnp.array(2.0), q1, first))
 
 
+def _when(flag, then, otherwise, *args):
+    """``then(*args)`` where ``flag`` is True, else ``otherwise(*args)``: a Python bool at trace
+    time picks one (no cond in the graph), a traced one a ``lax.cond``."""
+    if flag is True:
+        return then(*args)
+    return jax.lax.cond(flag, then, otherwise, *args)
+
+
 def _newton(attempt: _Attempt, predictor):
     """Newton's iteration on R(q1) = 0 from ``predictor``, each update shortened by the line search:
-    (q1, its residual, iterations, converged, diverged)."""
-    solver = attempt.step.solver
+    (q1, its residual, iterations, converged, diverged).
 
-    def factorise(q1, res):  # a function, not the bound method: lax.cond hashes its branches
+    With the attempt's ``first_in_loop`` the predictor's residual is the loop's first pass, the line
+    search's one trial of a zero update (no factorisation, no direction), so that the residual's code
+    is in the graph once, not twice; else it is evaluated before the loop."""
+    solver, folded = attempt.step.solver, attempt.first_in_loop
+    offset = 1 if folded else 0  # passes before the first Newton iteration
+
+    def factorise(q1, res, factors):  # a function, not the bound method: lax.cond hashes its branches
         return attempt.factorise(q1, res)
+
+    def keep(q1, res, factors):
+        return factors
+
+    def direction(factors, res):
+        return attempt.direction(factors, res)
+
+    def none(factors, res):
+        return jax.tree_util.tree_map(jnp.zeros_like, directions)
 
     def body(carry):
         q1, res, k, previous, _, _, factors, stale = carry
-        if solver.exact_newton:
-            factors = factorise(q1, res)
-        else:  # reuse the step's Jacobian while Newton contracts fast with full steps
-            factors = jax.lax.cond(stale, factorise, lambda *_: factors, q1, res)
-        delta = attempt.direction(factors, res)
-        alpha, q1, res = attempt.line_search(q1, delta, res)
+        started = (k > 0) if folded else True
+        # exact_newton: J at every iteration; else the step's J reused while Newton contracts fast
+        refresh = started if solver.exact_newton else started & stale
+        factors = _when(refresh, factorise, keep, q1, res, factors)
+        delta = _when(started, direction, none, factors, res)
+        alpha, q1, res = attempt.line_search(q1, delta, res, initial=jnp.logical_not(started))
         norm = alpha * attempt.size(delta)
         tol = solver.rtol * attempt.scale(q1) + solver.atol
         rate = norm / previous
-        full = (alpha == 1.0) & (k > 0) & (rate < 1.0)
-        small = (norm <= tol) | (full & (rate / (1.0 - rate) * norm <= tol))
+        full = (alpha == 1.0) & (k > offset) & (rate < 1.0)
+        small = started & ((norm <= tol) | (full & (rate / (1.0 - rate) * norm <= tol)))
         stale = (alpha < 1.0) | (rate > solver.refresh_rate)
-        return q1, res, k + 1, norm, small, ~jnp.isfinite(norm), factors, stale
+        bad = ~jnp.isfinite(norm)
+        if folded:  # the first pass: no update yet, the first iteration factorises
+            stale, bad, norm = stale | ~started, bad & started, jnp.where(started, norm, jnp.inf)
+        return q1, res, k + 1, norm, small, bad, factors, stale
 
     def cond(carry):
         _, _, k, _, small, bad, *_ = carry
-        return (k < solver.max_iterations) & ~small & ~bad
+        return (k < solver.max_iterations + offset) & ~small & ~bad
 
-    first = attempt.evaluate(predictor)
+    if folded:
+        first = jax.eval_shape(attempt.evaluate, predictor)
+        first = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), first)
+        first = eqx.tree_at(lambda r: r.merit, first, jnp.array(jnp.inf, first.merit.dtype))
+    else:
+        first = attempt.evaluate(predictor)
     # The first iteration factorises (stale = True): one copy of the Jacobian code in the graph.
-    factors = jax.eval_shape(factorise, predictor, first)
+    factors = jax.eval_shape(lambda q, r: attempt.factorise(q, r), predictor, first)
     factors = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), factors)
+    directions = jax.eval_shape(direction, factors, first) if folded else None
     false = jnp.array(False)
     init = (predictor, first, jnp.array(0), jnp.array(jnp.inf), false, false, factors, jnp.array(True))
     q1, res, count, _, converged, bad, _, _ = jax.lax.while_loop(cond, body, init)
-    return q1, res, count, converged, bad
+    return q1, res, count - offset, converged, bad
