@@ -22,12 +22,21 @@ class _Cubic(_Attempt):
     def evaluate(self, x):
         r = x**3 + x - self.u0
         zero = jnp.zeros_like(x)
+        # J rides in the residual (as the sharp one's Hessians do): a factorisation from the first
+        # pass's placeholder residual would divide by 0
+        jacobian = 3.0 * x**2 + 1.0
         return _Residual(
-            r=r, external=zero, g=jnp.zeros(()), u=zero, v=zero, merit=0.5 * jnp.sum(r**2), floor=0.0 * r[0]
+            r=r,
+            external=zero,
+            g=jnp.zeros(()),
+            u=jacobian,
+            v=zero,
+            merit=0.5 * jnp.sum(r**2),
+            floor=0.0 * r[0],
         )
 
     def factorise(self, x, res):
-        return 3.0 * x**2 + 1.0
+        return res.u
 
     def direction(self, factors, res):
         return -res.r / factors
@@ -46,10 +55,14 @@ class _CubicInLoop(_Cubic):
     first_in_loop = True
 
 
-def _solve(kind, b, x0, **solver):
+def _attempt(kind, b, **solver):
     step = types.SimpleNamespace(solver=ImplicitMidpoint(**solver))
     zero = jnp.zeros(())
-    attempt = kind(step, zero, zero, None, zero, zero, zero, b)
+    return kind(step, zero, zero, None, zero, zero, zero, b)
+
+
+def _solve(kind, b, x0, **solver):
+    attempt = _attempt(kind, b, **solver)
     return jax.jit(lambda x: _newton(attempt, x))(x0)
 
 
@@ -67,7 +80,9 @@ def test_the_predictor_s_residual_in_the_loop_is_the_same_iteration(solver):
     if solver.get("max_iterations") == 3:  # stopped by the count, not converged
         assert int(count) == 3 and not bool(converged)
     else:
-        assert bool(converged) and 3 < int(count) < 30
+        # the iteration before the predictor's residual could move into the loop (commit d261ded's
+        # _newton and line search, run on this system) took 7 and 9 iterations here
+        assert bool(converged) and int(count) == (9 if solver.get("exact_newton") is False else 7)
         np.testing.assert_allclose(np.asarray(x**3 + x), np.asarray(b), rtol=1e-12, atol=1e-12)
 
 
@@ -76,3 +91,26 @@ def test_a_non_finite_predictor_is_reported_diverged_after_its_first_pass():
     for kind in (_Cubic, _CubicInLoop):
         _, _, count, converged, bad = _solve(kind, b, x0)
         assert bool(bad) and not bool(converged) and int(count) == 1
+
+
+def _cubes(jaxpr) -> int:
+    """How many x³ of the residual a jaxpr holds, its loops' and conds' bodies included."""
+    found = 0
+    for eqn in jaxpr.eqns:
+        found += eqn.primitive.name == "integer_pow" and eqn.params["y"] == 3
+        for param in eqn.params.values():
+            for sub in param if isinstance(param, (tuple, list)) else (param,):
+                if isinstance(sub, jax.extend.core.ClosedJaxpr):
+                    found += _cubes(sub.jaxpr)
+                elif isinstance(sub, jax.extend.core.Jaxpr):
+                    found += _cubes(sub)
+    return found
+
+
+def test_the_residual_is_in_the_graph_once_where_it_is_evaluated_in_the_loop():
+    b, x0 = jnp.array([1.0, 2.0]), jnp.array([0.0, 0.0])
+    copies = {}
+    for kind in (_Cubic, _CubicInLoop):
+        attempt = _attempt(kind, b)
+        copies[kind] = _cubes(jax.make_jaxpr(lambda x, attempt=attempt: _newton(attempt, x))(x0).jaxpr)
+    assert copies == {_Cubic: 2, _CubicInLoop: 1}  # before the loop and in the line search; there only

@@ -99,9 +99,10 @@ class _SharpAttempt(_Attempt):
     target: Array = 0.0  # aJ/nm: the driving force at which the boundary moves in this attempt
     pinned: Array = False  # ξ held at ξ0 (the internal node still free)
     # the residual (its 12×12 Hessians) once in the graph: the predictor's is the Newton loop's first
-    # pass, with z placed at the predictor's q1 as every later iterate's (measured, energetic
-    # ring-down, 200 steps: XLA compiled in 0.69–0.94× the time; 4 / 8 / 16 elements 3.245 / 3.63 /
-    # 5.04 Newton iterations a step against 3.245 / 3.715 / 5.55 from (q1, z0))
+    # pass, with z placed at the predictor's q1 as every later iterate's (measured, scratch A/B of the
+    # energetic ring-down, 200 steps: XLA compiled in 0.79–0.94× the time on 8 and 16 elements, 1.05×
+    # on 4; 3.14 / 3.63 / 5.04 Newton iterations a step on 4 / 8 / 16 elements against 3.245 / 3.715 /
+    # 5.55 from (q1, z0), the 16-element runs parting at one step: docs/benchmarks.md)
     first_in_loop = True
 
     def _rate_law(self):

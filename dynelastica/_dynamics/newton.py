@@ -35,7 +35,8 @@ class _Attempt(eqx.Module):
     u0: Array  # U(q0, λ0)
     # the predictor's residual evaluated in the Newton loop, not before it (:func:`_newton`): a
     # residual dear to compile (implicit_sharp.py); the plain residual keeps it before the loop
-    # (measured, 8-element cells: 1.12× and 1.20× the step's run time in the loop)
+    # (measured, scratch A/B of the 8-element cells step: a first version in the loop, its trial
+    # behind a lax.cond, took 1.12× and 1.20× the step's run time)
     first_in_loop = False
 
     def evaluate(self, q1) -> _Residual:
