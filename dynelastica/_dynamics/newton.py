@@ -125,7 +125,7 @@ class _Attempt(eqx.Module):
         # cross a kink of the relaxed law (measured: full Newton steps diverge on the Maxwell
         # plateau, where w'' = 0, in the quasi-static test). The accepted trial's residual is the
         # next iteration's, so a full step costs one evaluation: (α, the new unknown, its residual).
-        # ``initial``: no residual yet, ``delta`` 0; the one trial is ``q1`` (:func:`_newton`).
+        # ``initial``: no residual yet, ``delta`` 0: one trial, the zero update of ``q1`` (:func:`_newton`).
         def shrink(state):
             alpha = 0.5 * state[0]
             x = self.advance(q1, alpha, delta)
