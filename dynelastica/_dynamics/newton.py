@@ -136,9 +136,17 @@ class _Attempt(eqx.Module):
             decrease = trial.merit <= (1.0 - 2e-4 * alpha) * res.merit + trial.floor
             return (alpha > 1.0) | (jnp.logical_not(initial) & (alpha > 1e-3) & ~decrease)
 
-        first = jax.tree_util.tree_map(jnp.zeros_like, res)
-        first = eqx.tree_at(lambda x: x.merit, first, jnp.array(jnp.inf))
-        return jax.lax.while_loop(too_long, shrink, (jnp.array(2.0), q1, first))
+        return jax.lax.while_loop(too_long, shrink, (jnp.array(2.0), q1, _no_residual(res)))
+
+
+def _zeros(shapes):
+    """Zero arrays of the shapes and dtypes of ``shapes`` (arrays or ``jax.eval_shape``'s structs)."""
+    return jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)
+
+
+def _no_residual(shapes):
+    """A residual of ``shapes`` that stands for none yet: zeros, an infinite merit."""
+    return eqx.tree_at(lambda r: r.merit, _zeros(shapes), jnp.array(jnp.inf, shapes.merit.dtype))
 
 
 def _when(flag, then, otherwise, *args):
@@ -169,7 +177,7 @@ def _newton(attempt: _Attempt, predictor):
         return attempt.direction(factors, res)
 
     def none(factors, res):
-        return jax.tree_util.tree_map(jnp.zeros_like, directions)
+        return _zeros(directions)
 
     def body(carry):
         q1, res, k, previous, _, _, factors, stale = carry
@@ -194,15 +202,11 @@ def _newton(attempt: _Attempt, predictor):
         _, _, k, _, small, bad, *_ = carry
         return (k < solver.max_iterations + offset) & ~small & ~bad
 
-    if folded:
-        first = jax.eval_shape(attempt.evaluate, predictor)
-        first = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), first)
-        first = eqx.tree_at(lambda r: r.merit, first, jnp.array(jnp.inf, first.merit.dtype))
-    else:
-        first = attempt.evaluate(predictor)
+    first = (
+        _no_residual(jax.eval_shape(attempt.evaluate, predictor)) if folded else attempt.evaluate(predictor)
+    )
     # The first iteration factorises (stale = True): one copy of the Jacobian code in the graph.
-    factors = jax.eval_shape(lambda q, r: attempt.factorise(q, r), predictor, first)
-    factors = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), factors)
+    factors = _zeros(jax.eval_shape(factorise, predictor, first, None))
     directions = jax.eval_shape(direction, factors, first) if folded else None
     false = jnp.array(False)
     init = (predictor, first, jnp.array(0), jnp.array(jnp.inf), false, false, factors, jnp.array(True))
