@@ -253,12 +253,14 @@ def _placed_energy(beam, dofs, force, potential):
     return lambda z: split_energy(beam, dofs, z) + (beam.mesh.element_length * force) * z[0]
 
 
-def place(beam, dofs, z0, hold=False, force=None, potential=None):
+def place(beam, dofs, z0, hold=False, force=None, potential=None, early=False):
     """The least energy of the split element over z at fixed nodes, ξ in [X_MIN, 1 − X_MIN] (held at
     a bound the energy pushes it against; held where it is, the internal node alone placed, with
     ``hold``): (z, converged). With a driving ``force`` f (aJ/nm) the least of U + f x_b: where the
     boundary moves at f (a frictional threshold), −∂U/∂s_b = f. With a ``potential`` Φ(ξ) (aJ, a
-    function of ξ alone) the least of U + Φ: a rate-dependent law's step, −∂U/∂s_b = Φ'(ξ)/h."""
+    function of ξ alone) the least of U + Φ: a rate-dependent law's step, −∂U/∂s_b = Φ'(ξ)/h.
+    ``early``: stop after a full Newton step from a decrement ≤ 1e-8 |U| (for a step's iterates,
+    whose z the next update corrects)."""
     energy = _placed_energy(beam, dofs, force, potential)
     value_and_grad = jax.value_and_grad(energy)
     lo, hi = X_MIN, 1.0 - X_MIN
@@ -295,7 +297,11 @@ def place(beam, dofs, z0, hold=False, force=None, potential=None):
             return (alpha > 1e-6) & ~(energy(trial(alpha)) <= e0 + 1e-13 * jnp.abs(e0))
 
         alpha = jax.lax.while_loop(worse, lambda a: 0.5 * a, jnp.asarray(1.0))
-        return trial(alpha), k + 1, decrement <= 1e-14 * jnp.abs(e0)
+        # ``early`` (the implicit step's iterates only): 0.94 and 0.99 of the step's time in the two
+        # orders, same 3.63 Newton its/step (energetic ring-down, 25 nm, 8 elements, in-process A/B).
+        # Everywhere it fails a held ξ's internal node (gradient 1.06e-8 against 8.7e-10 allowed).
+        close = early & (alpha == 1.0) & (decrement <= 1e-8 * jnp.abs(e0))
+        return trial(alpha), k + 1, close | (decrement <= 1e-14 * jnp.abs(e0))
 
     def cond(state):
         _, k, done = state

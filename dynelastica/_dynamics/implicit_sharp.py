@@ -156,12 +156,12 @@ class _SharpAttempt(_Attempt):
         beam, b = self.step.system.beam, self.phase0
         dofs = element_dofs(beam, q1, b.index)
         if self.step.system.kinetics is None:  # the energetic law: f = 0, ξ free
-            z1, _ = place(beam, dofs, _clip(guess))
+            z1, _ = place(beam, dofs, _clip(guess), early=True)
         elif self._rate_law() is not None:  # ṡ by the drag: the least of U + Φ(ξ)
-            z1, _ = place(beam, dofs, _clip(guess), potential=self._drag_potential)
+            z1, _ = place(beam, dofs, _clip(guess), potential=self._drag_potential, early=True)
         else:
             guess = jnp.where(self.pinned, guess.at[0].set(b.z[0]), guess)
-            z1, _ = place(beam, dofs, _clip(guess), hold=self.pinned, force=self.target)
+            z1, _ = place(beam, dofs, _clip(guess), hold=self.pinned, force=self.target, early=True)
         return jnp.where(b.on, z1, b.z)
 
     def dissipation(self, x1):
