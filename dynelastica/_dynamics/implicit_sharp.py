@@ -58,7 +58,7 @@ from .._beam.sharp import (
 from .._beam.sharp_terms import midpoint_terms
 from .._beam.small import scaled_modulus_inverse, small_product
 from .banded import FACTORISATIONS
-from .newton import _Attempt, _newton, _Residual
+from .newton import _Attempt, _newton, _Residual, traced_once
 
 
 class _SharpResidual(_Residual):
@@ -193,9 +193,13 @@ class _SharpAttempt(_Attempt):
         def attempt(pinned, target):
             return eqx.tree_at(lambda a: (a.pinned, a.target), self, (pinned, target))
 
+        at_rest = (jnp.array(True), jnp.zeros(()))
+        start = attempt(*at_rest).start(predictor)
+        newton = traced_once(lambda pinned, target, x: _newton(attempt(pinned, target), x), *at_rest, start)
+
         def solved(carry):
             _, pinned, target, out, passes = carry
-            x1, res, count, converged, bad = _newton(attempt(pinned, target), out[0])
+            x1, res, count, converged, bad = newton(pinned, target, out[0])
             dofs = element_dofs(beam, x1[0], b.index)
             force = driving_force(beam, dofs, x1[1])
             moved = x1[1][0] - b.z[0]
@@ -207,9 +211,7 @@ class _SharpAttempt(_Attempt):
             target = jnp.where(starts, jnp.where(force > f_M, f_M, f_m), target)
             return starts | stops, pinned ^ (starts | stops), target, out, passes + 1
 
-        rest = attempt(jnp.array(True), jnp.zeros(()))
-        start = rest.start(predictor)
-        shapes = jax.eval_shape(lambda x: _newton(rest, x), start)
+        shapes = jax.eval_shape(newton, *at_rest, start)
         out = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)
         out = (start, *out[1:])
         # a boundary the last step moved is tried moving at its threshold first: one solve, not two

@@ -120,16 +120,18 @@ class _Attempt(eqx.Module):
             y = y - z * jnp.where(jnp.abs(denominator) > 1e-12, jnp.sum(res.v * y) / denominator, 0.0)
         return -y
 
-    def line_search(self, q1, delta, res: _Residual, initial=False):
+    def line_search(self, q1, delta, res: _Residual, initial=False, evaluate=None):
         # Armijo backtracking on ½|R|² (slope rows in nN): stops the overshoot when Gauss points
         # cross a kink of the relaxed law (measured: full Newton steps diverge on the Maxwell
         # plateau, where w'' = 0, in the quasi-static test). The accepted trial's residual is the
         # next iteration's, so a full step costs one evaluation: (α, the new unknown, its residual).
         # ``initial``: no residual yet, ``delta`` 0: one trial, the zero update of ``q1`` (:func:`_newton`).
+        evaluate = self.evaluate if evaluate is None else evaluate
+
         def shrink(state):
             alpha = 0.5 * state[0]
             x = self.advance(q1, alpha, delta)
-            return alpha, x, self.evaluate(x)
+            return alpha, x, evaluate(x)
 
         def too_long(state):
             alpha, _, trial = state
@@ -157,24 +159,41 @@ def _when(flag, then, otherwise, *args):
     return jax.lax.cond(flag, then, otherwise, *args)
 
 
+def traced_once(fun, *example):
+    """``fun`` traced once, at the shapes of ``example``: a function of the same arguments that
+    replays its jaxpr (``jax.closure_convert``; the values it closes over ride along). Each further
+    call, and ``jax.eval_shape`` of it, rebinds the traced operations instead of tracing ``fun``
+    again through its derivatives: the sharp step's residual, factorisation and direction are
+    each used twice (a shape and the loop's body)."""
+    converted, consts = jax.closure_convert(lambda *args: fun(*args), *example)
+    return lambda *args: converted(*args, *consts)
+
+
 def _newton(attempt: _Attempt, predictor):
     """Newton's iteration on R(q1) = 0 from ``predictor``, each update shortened by the line search:
     (q1, its residual, iterations, converged, diverged).
 
     With the attempt's ``first_in_loop`` the predictor's residual is the loop's first pass, the line
     search's one trial of a zero update (no factorisation, no direction), so that the residual's code
-    is in the graph once, not twice; else it is evaluated before the loop."""
+    is in the graph once, not twice; else it is evaluated before the loop. The residual, the
+    factorisation and the direction are each traced once (:func:`traced_once`), for their shapes and
+    the loop alike."""
     solver, folded = attempt.step.solver, attempt.first_in_loop
     offset = 1 if folded else 0  # passes before the first Newton iteration
 
+    evaluate = traced_once(attempt.evaluate, predictor)
+    first = _no_residual(jax.eval_shape(evaluate, predictor)) if folded else evaluate(predictor)
+    factorise_once = traced_once(attempt.factorise, predictor, first)
+
     def factorise(q1, res, factors):  # a function, not the bound method: lax.cond hashes its branches
-        return attempt.factorise(q1, res)
+        return factorise_once(q1, res)
 
     def keep(q1, res, factors):
         return factors
 
-    def direction(factors, res):
-        return attempt.direction(factors, res)
+    # The first iteration factorises (stale = True): one copy of the Jacobian code in the graph.
+    factors = _zeros(jax.eval_shape(factorise, predictor, first, None))
+    direction = traced_once(attempt.direction, factors, first)
 
     def none(factors, res):
         return _zeros(directions)
@@ -186,7 +205,9 @@ def _newton(attempt: _Attempt, predictor):
         refresh = started if solver.exact_newton else started & stale
         factors = _when(refresh, factorise, keep, q1, res, factors)
         delta = _when(started, direction, none, factors, res)
-        alpha, q1, res = attempt.line_search(q1, delta, res, initial=jnp.logical_not(started))
+        alpha, q1, res = attempt.line_search(
+            q1, delta, res, initial=jnp.logical_not(started), evaluate=evaluate
+        )
         norm = alpha * attempt.size(delta)
         tol = solver.rtol * attempt.scale(q1) + solver.atol
         rate = norm / previous
@@ -202,11 +223,6 @@ def _newton(attempt: _Attempt, predictor):
         _, _, k, _, small, bad, *_ = carry
         return (k < solver.max_iterations + offset) & ~small & ~bad
 
-    first = (
-        _no_residual(jax.eval_shape(attempt.evaluate, predictor)) if folded else attempt.evaluate(predictor)
-    )
-    # The first iteration factorises (stale = True): one copy of the Jacobian code in the graph.
-    factors = _zeros(jax.eval_shape(factorise, predictor, first, None))
     directions = jax.eval_shape(direction, factors, first) if folded else None
     false = jnp.array(False)
     init = (predictor, first, jnp.array(0), jnp.array(jnp.inf), false, false, factors, jnp.array(True))
