@@ -3,7 +3,8 @@
 Each row is a fresh process with the persistent compilation cache off: a 3-element cantilever (20-walled,
 L = 150 nm, mode 1 at 2 nm) under a law and a stepper, run once (tracing, lowering and XLA compilation
 included) and then again in the same process (execution only: the compiled structure is reused). The
-phases of the first run are JAX's own monitoring events. The last row times ``initial_state`` of a
+phases of the first run are JAX's own monitoring events. The last two dynamic rows have a sharp phase
+boundary (``boundaries="sharp"``, the implicit step). The last row times ``initial_state`` of a
 frictional beam (its rippled fractions from the start state), first and second call.
 
 Usage: python analysis/bench_compile.py
@@ -25,15 +26,16 @@ jax.monitoring.register_event_duration_secs_listener(lambda e, d, **k: events.__
 import numpy as np
 import dynelastica as d
 
-law, solver = sys.argv[1], sys.argv[2]
+law, solver, boundaries = sys.argv[1], sys.argv[2], sys.argv[3]
 tube = d.Tube.from_preset("20-walled")
-system = d.dynamic_beam(tube, law, 150.0, 3)
+system = d.dynamic_beam(tube, law, 150.0, 3, boundaries=boundaries)
 q0 = d.mode_state(system.beam, 1, 2.0)
 if solver == "initial_state":
     started = time.perf_counter(); d.initial_state(system, q0); first = time.perf_counter() - started
     started = time.perf_counter(); d.initial_state(system, q0); second = time.perf_counter() - started
     print(json.dumps(dict(first=first, second=second))); sys.exit()
-phase = None if system.kinetics is None else system.beam.rippled_fraction(system.beam.rest())
+cells = system.kinetics is not None and boundaries == "cells"
+phase = system.beam.rippled_fraction(system.beam.rest()) if cells else None
 y0 = d.initial_state(system, q0, phase=phase)
 dt = d.stable_step(system, 0.9)
 stepper, step = (d.VelocityVerlet(), dt) if solver == "verlet" else (d.ImplicitMidpoint(), 10 * dt)
@@ -47,9 +49,10 @@ print(json.dumps(dict(first=first, second=second, **phases)))
 """
 
 
-def measure(law: str, solver: str) -> dict:
+def measure(law: str, solver: str, boundaries: str = "cells") -> dict:
     env = {**os.environ, "DYNELASTICA_CACHE": "off"}
-    done = subprocess.run([sys.executable, "-c", CASE, law, solver], env=env, capture_output=True, text=True)
+    command = [sys.executable, "-c", CASE, law, solver, boundaries]
+    done = subprocess.run(command, env=env, capture_output=True, text=True)
     if done.returncode != 0:
         raise SystemExit(f"{law} {solver} failed:\n{done.stderr[-2000:]}")
     return json.loads(done.stdout.strip().splitlines()[-1])
@@ -57,24 +60,26 @@ def measure(law: str, solver: str) -> dict:
 
 def main() -> None:
     print(
-        f"{'law':<11} {'stepper':<14} {'1st run s':>9} {'trace s':>8} {'lower s':>8} {'XLA s':>7} {'2nd run s':>9}"
+        f"{'law':<11} {'stepper':<14} {'boundaries':<10} {'1st run s':>9} {'trace s':>8} {'lower s':>8} {'XLA s':>7} {'2nd run s':>9}"
     )
-    for law, solver in [
-        ("energetic", "verlet"),
-        ("frictional", "verlet"),
-        ("energetic", "implicit"),
-        ("frictional", "implicit"),
+    for law, solver, boundaries in [
+        ("energetic", "verlet", "cells"),
+        ("frictional", "verlet", "cells"),
+        ("energetic", "implicit", "cells"),
+        ("frictional", "implicit", "cells"),
+        ("energetic", "implicit", "sharp"),
+        ("frictional", "implicit", "sharp"),
     ]:
-        m = measure(law, solver)
+        m = measure(law, solver, boundaries)
         trace = m.get("jaxpr_trace_duration", 0.0)
         lower = m.get("jaxpr_to_mlir_module_duration", 0.0)
         xla = m.get("backend_compile_duration", 0.0)
         print(
-            f"{law:<11} {solver:<14} {m['first']:9.2f} {trace:8.2f} {lower:8.2f} {xla:7.2f} {m['second']:9.3f}"
+            f"{law:<11} {solver:<14} {boundaries:<10} {m['first']:9.2f} {trace:8.2f} {lower:8.2f} {xla:7.2f} {m['second']:9.3f}"
         )
     m = measure("frictional", "initial_state")
     print(
-        f"{'frictional':<11} {'initial_state':<14} {m['first']:9.2f} {'':>8} {'':>8} {'':>7} {m['second']:9.3f}"
+        f"{'frictional':<11} {'initial_state':<14} {'cells':<10} {m['first']:9.2f} {'':>8} {'':>8} {'':>7} {m['second']:9.3f}"
     )
 
 
