@@ -164,7 +164,10 @@ def traced_once(fun, *example):
     replays its jaxpr (``jax.closure_convert``; the values it closes over ride along). Each further
     call, and ``jax.eval_shape`` of it, rebinds the traced operations instead of tracing ``fun``
     again through its derivatives: the sharp step's residual, factorisation and direction are
-    each used twice (a shape and the loop's body)."""
+    each used twice (a shape and the loop's body). Measured (scratch, ``jit(...).lower()`` of
+    200 implicit steps, cache off, bitwise the same runs): the frictional sharp step 15–23 → 9–17 s
+    on 3 and 8 elements; under ``simulate`` its trace was ~20 s both ways (docs/benchmarks.md,
+    "Newton's pieces traced once")."""
     converted, consts = jax.closure_convert(lambda *args: fun(*args), *example)
     return lambda *args: converted(*args, *consts)
 
