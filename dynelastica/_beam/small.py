@@ -58,6 +58,16 @@ def cholesky_solve(a, b):
     return jnp.stack(x), ok
 
 
+def positive_definite(a):
+    """Whether the symmetric few-by-few ``a`` is positive definite: its diagonal positive and the
+    pivots of its Jacobi-scaled Cholesky factorisation (:func:`cholesky_solve`, whose solve XLA
+    removes as unused) all past PIVOT_MIN."""
+    diagonal = jnp.diag(a)
+    scale = 1.0 / jnp.sqrt(jnp.where(diagonal > 0, diagonal, 1.0))
+    _, ok = cholesky_solve(scale[:, None] * a * scale[None, :], jnp.zeros(a.shape[0], a.dtype))
+    return jnp.all(diagonal > 0) & ok
+
+
 def modulus_solve(a, b, floor: float = 1e-12):
     """|a|⁻¹ b for a symmetric few-by-few ``a`` with unit diagonal in modulus: the eigenvalues in
     modulus, each at least ``floor`` × the largest. Where ``a`` is positive definite (its pivots past

@@ -14,6 +14,7 @@ from jaxtyping import Array, Float
 
 from .._beam.beam import Beam
 from .._beam.mesh import HermiteMesh
+from .._beam.small import positive_definite
 from .banded import BlockTridiagonal
 
 
@@ -85,9 +86,20 @@ class NodalLayout:
         with jax.ensure_compile_time_eval():
             unit = np.asarray(HermiteMesh(self.beam.mesh.element_length, 1).mass_matrix(1.0))
         je = (c * self.beam.mass_per_length) * unit[None] + (0.5 * h) * ke
-        w, v = jnp.linalg.eigh(je)
-        modulus = jnp.einsum("eik,ek,ejk->eij", v, jnp.abs(w), v)
-        return self.assemble(modulus if exact is None else jnp.where(exact[:, None, None], je, modulus))
+        keep = jax.vmap(positive_definite)(je)  # |J_e| = J_e
+        if exact is not None:
+            keep = keep | exact
+
+        def modulus(je):
+            w, v = jnp.linalg.eigh(je)
+            return jnp.where(keep[:, None, None], je, jnp.einsum("eik,ek,ejk->eij", v, jnp.abs(w), v))
+
+        # LAPACK's eigendecompositions only where an element is not positive definite (under vmap a cond
+        # computes both branches: no gain there). Measured (energetic ring-down, 25 nm, 8 elements,
+        # T₁/100, warm, one process, alternated): with them at every Newton iteration the cells' step
+        # took 1896 µs and the sharp one 7249; with this 1157 and 6349, the same iterations, q within
+        # 1.2e-12 nm (docs/benchmarks.md, "the Newton matrix without LAPACK")
+        return self.assemble(jax.lax.cond(jnp.all(keep), lambda je: je, modulus, je))
 
     def load_jacobian(self, system, t, q: Float[Array, " dofs"], base) -> BlockTridiagonal:
         """∂F_ext/∂q by 12 colored forward differences (3 node colors × 4 DOF components), exact for
