@@ -2,12 +2,6 @@
 ``_custom_types``) and before any public name is loaded (``dynelastica.__getattr__``):
 
 - float64 on (``jax_enable_x64``): the accuracy the library claims, and its eigenproblems, need it;
-- XLA's CPU backend compiles each small while loop (an implicit step's Newton iteration, a local
-  minimisation) as one kernel, not one thunk per HLO kernel: ``XLA_FLAGS`` gets
-  ``--xla_backend_extra_options=xla_cpu_small_while_loop_byte_threshold=1000000000`` (dynelastica/
-  _settings.py ``xla_flags``) unless it sets backend options already or ``$DYNELASTICA_XLA_SMALL_LOOPS``
-  is off. It acts only if JAX has not computed anything yet in the process; the results are the same
-  to roundoff either way;
 - JAX's persistent compilation cache on, in the user's cache folder, so that a second process that
   compiles the same structure (a second run of a scene, the next lane of a study) reads the compiled
   code instead of compiling it again. Every compilation is cached, however short: a static scene
@@ -28,13 +22,10 @@ import contextlib
 import os
 import pathlib
 
-from ._settings import CACHE_ENV, SMALL_LOOPS_ENV, default_cache_dir, requested_cache, xla_flags
+import equinox as eqx
+import jax
 
-# read by XLA when JAX starts its backend (the process's first computation, not its import)
-os.environ["XLA_FLAGS"] = xla_flags(os.environ.get("XLA_FLAGS", ""), os.environ.get(SMALL_LOOPS_ENV))
-
-import equinox as eqx  # noqa: E402
-import jax  # noqa: E402
+from ._settings import CACHE_ENV, default_cache_dir, requested_cache
 
 jax.config.update("jax_enable_x64", True)
 

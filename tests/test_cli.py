@@ -254,27 +254,3 @@ def test_shooting_compiles_without_host_callbacks():
     problem = shooting.shooting_problem(system, None, None)
     text = shooting._solve.lower(problem, problem.guess(5.0), jnp.asarray(5.0)).as_text()
     assert "callback" not in text
-
-
-def test_xla_small_loops_are_on_unless_the_user_sets_backend_options_or_turns_them_off():
-    import os
-
-    import jax
-    import jax.numpy as jnp
-
-    import dynelastica._jax  # noqa: F401  (what every public name imports first)
-    from dynelastica._settings import SMALL_LOOPS_OPTION, xla_flags
-
-    option = f"--xla_backend_extra_options={SMALL_LOOPS_OPTION}"
-    assert xla_flags("", None) == option
-    assert xla_flags("--xla_foo=1", "") == f"--xla_foo=1 {option}"
-    mine = "--xla_backend_extra_options=xla_cpu_small_while_loop_byte_threshold=0"
-    assert xla_flags(mine, None) == mine  # the user's own backend options are kept
-    for off in ("off", "0", "False", "no"):
-        assert xla_flags("--xla_foo=1", off) == "--xla_foo=1"
-    assert option in os.environ["XLA_FLAGS"]  # this process: set when dynelastica started JAX
-
-    def loop(x):  # a while loop whose iteration moves ~1 kB: one kernel only with the threshold raised
-        return jax.lax.fori_loop(0, 10, lambda i, x: jnp.sin(x) + jnp.cos(x[::-1]), x)
-
-    assert "xla_cpu_small_call" in jax.jit(loop).lower(jnp.ones(200)).compile().as_text()

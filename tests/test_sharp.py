@@ -259,24 +259,3 @@ def test_small_symmetric_solves_take_cholesky_where_positive_definite_and_the_mo
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * np.max(np.abs(want)))
     x, ok = small.cholesky_solve(jnp.asarray(indefinite / np.max(np.abs(np.diag(indefinite)))), jnp.ones(4))
     assert not bool(ok)  # an indefinite matrix is reported, not solved
-    assert bool(small.positive_definite(jnp.asarray(spd))) and not bool(
-        small.positive_definite(jnp.asarray(indefinite))
-    )
-
-
-def test_jacobi_eigendecompositions_converge_to_roundoff_on_ill_scaled_matrices():
-    """jacobi_eigh (no LAPACK call) on symmetric 4×4 and 8×8 matrices with entries over 12 decades:
-    measured worst relative errors over 100 of each, by sweeps: 4×4 8e-13 / 3e-15 at 4 / 5 sweeps,
-    8×8 1e-5 / 1e-10 / 7e-15 at 4 / 6 / 7; the default is 10."""
-    rng = np.random.default_rng(2)
-    eigh = jax.jit(jax.vmap(small.jacobi_eigh))
-    for n in (4, 8):
-        scale = 10.0 ** rng.uniform(-3, 3, size=(100, n))
-        m = rng.normal(size=(100, n, n))
-        m = (m + np.swapaxes(m, 1, 2)) * scale[:, :, None] * scale[:, None, :]
-        w, v = map(np.asarray, eigh(jnp.asarray(m)))
-        size = np.max(np.abs(m), axis=(1, 2))
-        rebuilt = np.einsum("bik,bk,bjk->bij", v, w, v)
-        assert np.max(np.max(np.abs(rebuilt - m), axis=(1, 2)) / size) < 1e-13
-        assert np.max(np.abs(np.einsum("bki,bkj->bij", v, v) - np.eye(n))) < 1e-13
-        np.testing.assert_allclose(np.sort(w, axis=1), np.linalg.eigvalsh(m), rtol=0, atol=1e-13 * size.max())

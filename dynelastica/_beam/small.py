@@ -68,51 +68,14 @@ def positive_definite(a):
     return jnp.all(diagonal > 0) & ok
 
 
-def _rotation(a, v, p, q):
-    """One Jacobi rotation of the symmetric ``a`` that zeroes a[p, q] (p, q static), and of the
-    eigenvector estimate ``v``."""
-    apq, app, aqq = a[p, q], a[p, p], a[q, q]
-    zero = apq == 0.0
-    theta = (aqq - app) / (2.0 * jnp.where(zero, 1.0, apq))
-    t = jnp.where(theta == 0.0, 1.0, jnp.sign(theta) / (jnp.abs(theta) + jnp.sqrt(theta * theta + 1.0)))
-    t = jnp.where(zero, 0.0, t)
-    c = 1.0 / jnp.sqrt(t * t + 1.0)
-    s = t * c
-    rp, rq = a[p], a[q]
-    a = a.at[p].set(c * rp - s * rq).at[q].set(s * rp + c * rq)
-    cp, cq = a[:, p], a[:, q]
-    a = a.at[:, p].set(c * cp - s * cq).at[:, q].set(s * cp + c * cq)
-    vp, vq = v[:, p], v[:, q]
-    return a, v.at[:, p].set(c * vp - s * vq).at[:, q].set(s * vp + c * vq)
-
-
-def jacobi_eigh(a, sweeps: int = 10):
-    """(w, v) of the symmetric few-by-few ``a`` = v diag(w) vᵀ by cyclic Jacobi rotations, ``sweeps``
-    sweeps (converged to roundoff in 5–7 on 4×4 and 8×8, tests/test_sharp.py). No LAPACK call: a
-    custom call keeps XLA's CPU backend from compiling the loop around it as one kernel
-    (dynelastica/_jax.py, the small-loop threshold), and LAPACK's 4×4 and 8×8 eigendecompositions
-    were the only ones in the implicit step."""
-    n = a.shape[0]
-
-    def sweep(_, state):
-        a, v = state
-        for p in range(n - 1):
-            for q in range(p + 1, n):
-                a, v = _rotation(a, v, p, q)
-        return a, v
-
-    a, v = jax.lax.fori_loop(0, sweeps, sweep, (a, jnp.eye(n, dtype=a.dtype)))
-    return jnp.diag(a), v
-
-
 def modulus_solve(a, b, floor: float = 1e-12):
     """|a|⁻¹ b for a symmetric few-by-few ``a`` with unit diagonal in modulus: the eigenvalues in
     modulus, each at least ``floor`` × the largest. Where ``a`` is positive definite (its pivots past
-    PIVOT_MIN) that is a⁻¹ b, by :func:`cholesky_solve`; elsewhere by :func:`jacobi_eigh` (behind a
-    ``lax.cond``: it runs only there)."""
+    PIVOT_MIN) that is a⁻¹ b, by :func:`cholesky_solve`; elsewhere by an eigendecomposition (a
+    ``lax.cond``: the LAPACK call runs only there)."""
 
     def by_eigh(_):
-        w, v = jacobi_eigh(a)
+        w, v = jnp.linalg.eigh(a)
         w = jnp.maximum(jnp.abs(w), floor * jnp.max(jnp.abs(w)))
         inverse_w = 1.0 / w if b.ndim == 1 else 1.0 / w[:, None]
         return small_product(v, inverse_w * small_product(v.T, b))

@@ -14,7 +14,7 @@ from jaxtyping import Array, Float
 
 from .._beam.beam import Beam
 from .._beam.mesh import HermiteMesh
-from .._beam.small import jacobi_eigh, positive_definite
+from .._beam.small import positive_definite
 from .banded import BlockTridiagonal
 
 
@@ -91,15 +91,14 @@ class NodalLayout:
             keep = keep | exact
 
         def modulus(je):
-            w, v = jax.vmap(jacobi_eigh)(je)
+            w, v = jnp.linalg.eigh(je)
             return jnp.where(keep[:, None, None], je, jnp.einsum("eik,ek,ejk->eij", v, jnp.abs(w), v))
 
-        # the eigendecompositions only where an element is not positive definite (under vmap a cond
+        # LAPACK's eigendecompositions only where an element is not positive definite (under vmap a cond
         # computes both branches: no gain there). Measured (energetic ring-down, 25 nm, 8 elements,
-        # T₁/100, warm, one process, alternated): with LAPACK's at every Newton iteration the cells'
-        # step took 1896 µs and the sharp one 7249; with this 1157 and 6349, the same iterations, q
-        # within 1.2e-12 nm (docs/benchmarks.md, "the Newton matrix without LAPACK"). Jacobi's, not
-        # LAPACK's: a custom call keeps the Newton loop from XLA's small loops (dynelastica/_jax.py)
+        # T₁/100, warm, one process, alternated): with them at every Newton iteration the cells' step
+        # took 1896 µs and the sharp one 7249; with this 1157 and 6349, the same iterations, q within
+        # 1.2e-12 nm (docs/benchmarks.md, "the Newton matrix without LAPACK")
         return self.assemble(jax.lax.cond(jnp.all(keep), lambda je: je, modulus, je))
 
     def load_jacobian(self, system, t, q: Float[Array, " dofs"], base) -> BlockTridiagonal:
