@@ -7,12 +7,14 @@ phases of the first run are JAX's own monitoring events. The last two dynamic ro
 boundary (``boundaries="sharp"``, the implicit step). The last row times ``initial_state`` of a
 frictional beam (its rippled fractions from the start state), first and second call.
 
-Usage: python analysis/bench_compile.py
-(``PYTHONPATH=<another checkout> python analysis/bench_compile.py`` times that version of the library.)
+Usage: python analysis/bench_compile.py [--boundaries cells|sharp] [--repeats N]
+(``PYTHONPATH=<another checkout> python analysis/bench_compile.py`` times that version of the library;
+``--against <another checkout>`` times both, alternated row by row, ``--repeats`` times each.)
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import subprocess
@@ -49,8 +51,10 @@ print(json.dumps(dict(first=first, second=second, **phases)))
 """
 
 
-def measure(law: str, solver: str, boundaries: str = "cells") -> dict:
+def measure(law: str, solver: str, boundaries: str = "cells", path: str | None = None) -> dict:
     env = {**os.environ, "DYNELASTICA_CACHE": "off"}
+    if path is not None:  # that checkout's library first on the path
+        env["PYTHONPATH"] = os.pathsep.join([path, *filter(None, [os.environ.get("PYTHONPATH")])])
     command = [sys.executable, "-c", CASE, law, solver, boundaries]
     done = subprocess.run(command, env=env, capture_output=True, text=True)
     if done.returncode != 0:
@@ -58,29 +62,46 @@ def measure(law: str, solver: str, boundaries: str = "cells") -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+ROWS = [
+    ("energetic", "verlet", "cells"),
+    ("frictional", "verlet", "cells"),
+    ("energetic", "implicit", "cells"),
+    ("frictional", "implicit", "cells"),
+    ("energetic", "implicit", "sharp"),
+    ("frictional", "implicit", "sharp"),
+]
+
+
 def main() -> None:
-    print(
-        f"{'law':<11} {'stepper':<14} {'boundaries':<10} {'1st run s':>9} {'trace s':>8} {'lower s':>8} {'XLA s':>7} {'2nd run s':>9}"
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--boundaries", choices=["cells", "sharp"], help="only the rows of this representation"
     )
-    for law, solver, boundaries in [
-        ("energetic", "verlet", "cells"),
-        ("frictional", "verlet", "cells"),
-        ("energetic", "implicit", "cells"),
-        ("frictional", "implicit", "cells"),
-        ("energetic", "implicit", "sharp"),
-        ("frictional", "implicit", "sharp"),
-    ]:
-        m = measure(law, solver, boundaries)
-        trace = m.get("jaxpr_trace_duration", 0.0)
-        lower = m.get("jaxpr_to_mlir_module_duration", 0.0)
-        xla = m.get("backend_compile_duration", 0.0)
+    parser.add_argument("--against", help="another checkout, timed alternately with this one")
+    parser.add_argument("--repeats", type=int, default=1)
+    args = parser.parse_args()
+    versions = {"this": None} if args.against is None else {"this": None, "other": args.against}
+    print(
+        f"{'law':<11} {'stepper':<14} {'boundaries':<10} {'version':<7} {'1st run s':>9} {'trace s':>8} {'lower s':>8} {'XLA s':>7} {'2nd run s':>9}"
+    )
+    for law, solver, boundaries in ROWS:
+        if args.boundaries not in (None, boundaries):
+            continue
+        for _ in range(args.repeats):
+            for version, path in versions.items():
+                m = measure(law, solver, boundaries, path)
+                trace = m.get("jaxpr_trace_duration", 0.0)
+                lower = m.get("jaxpr_to_mlir_module_duration", 0.0)
+                xla = m.get("backend_compile_duration", 0.0)
+                print(
+                    f"{law:<11} {solver:<14} {boundaries:<10} {version:<7} {m['first']:9.2f} {trace:8.2f} {lower:8.2f} {xla:7.2f} {m['second']:9.3f}",
+                    flush=True,
+                )
+    if args.boundaries in (None, "cells") and args.against is None:
+        m = measure("frictional", "initial_state")
         print(
-            f"{law:<11} {solver:<14} {boundaries:<10} {m['first']:9.2f} {trace:8.2f} {lower:8.2f} {xla:7.2f} {m['second']:9.3f}"
+            f"{'frictional':<11} {'initial_state':<14} {'cells':<10} {'this':<7} {m['first']:9.2f} {'':>8} {'':>8} {'':>7} {m['second']:9.3f}"
         )
-    m = measure("frictional", "initial_state")
-    print(
-        f"{'frictional':<11} {'initial_state':<14} {'cells':<10} {m['first']:9.2f} {'':>8} {'':>8} {'':>7} {m['second']:9.3f}"
-    )
 
 
 if __name__ == "__main__":

@@ -31,6 +31,8 @@ law's by its drag (``place``'s ``potential``, the same module). The boundary
 always exists: at s = 0 it waits at ξ = X_MIN.
 :func:`boundary_events` moves the boundary across nodes after a step, and books the energy of
 each such move.
+The split element's internal node and energy, functions of its 8 DOFs and z alone, are in
+dynelastica/_beam/split.py.
 """
 
 from __future__ import annotations
@@ -40,14 +42,13 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array
 
-from .mesh import GAUSS_WEIGHTS, GAUSS_XI, hermite_basis, stretch_and_curvature
-from .small import saddle_free_step, small_product
+from .mesh import GAUSS_WEIGHTS
+from .small import saddle_free_step
+from .split import ALONG, split_energy
 
 #: ξ is kept in [X_MIN, 1 − X_MIN] (a sub-element of zero length has no energy); at s = 0 a
 #: boundary waits at X_MIN h (5e-4 nm on 50 nm elements) before it nucleates
 X_MIN = 1e-5
-#: the largest shift along the tangent of the internal node, per unit of x̄ (``internal_node``)
-ALONG = 1e-2
 #: iterations of the local solve that places a boundary in an element
 LOCAL_ITERATIONS = 30
 
@@ -92,70 +93,6 @@ class SharpBoundary(eqx.Module):
         return jnp.round(self.element).astype(int)
 
 
-#: the unit Hermite basis's N' and N'' at the Gauss points, (4, 4) each (numpy constants, not traced)
-_, _UNIT_DN, _UNIT_D2N = hermite_basis(GAUSS_XI, 1.0)
-
-
-def _cubic(xi, length):
-    """N and dN/ds (4,) of a Hermite element of ``length`` at one local ξ (a traced scalar)."""
-    xi2 = xi * xi
-    end = xi2 * (3.0 - 2.0 * xi)  # N₂; N₀ = 1 − N₂
-    slope = 6.0 * xi * (1.0 - xi) / length  # dN₂/ds; dN₀/ds = −dN₂/ds
-    n = jnp.stack([1.0 - end, length * xi * (1.0 - xi) ** 2, end, length * xi2 * (xi - 1.0)])
-    dn = jnp.stack([-slope, (1.0 - xi) * (1.0 - 3.0 * xi), slope, xi * (3.0 * xi - 2.0)])
-    return n, dn
-
-
-def _coefficients(a, b):
-    return jnp.stack([a[0:2], a[2:4], b[0:2], b[2:4]])
-
-
-def internal_node(dofs, h, z, origin: int = 0):
-    """The internal node (x, y, x', y') of the split element with nodes ``dofs`` (2, 4), its position
-    relative to the element's node ``origin`` (0 or 1): a sub-element of length ℓ ≪ h then takes
-    differences of O(ℓ), not of the absolute positions (from absolute ones a 5e-5 nm sub-element's
-    curvature would carry a roundoff of ~eps |r| / ℓ², 1 %)."""
-    relative = dofs.at[:, 0:2].add(-dofs[origin, 0:2])
-    coef = _coefficients(relative[0], relative[1])
-    n, dn = _cubic(z[0], h)
-    t = small_product(dn, coef)
-    bar = z[0] * (1 - z[0]) * h
-    along = t / jnp.sqrt(jnp.sum(t**2))
-    across = jnp.stack([-along[1], along[0]])
-    turn = z[3] * bar
-    cos, sin = jnp.cos(turn), jnp.sin(turn)
-    # the shift along, a difference of stretch between the sub-elements, at most ALONG: a free one
-    # let the rippled sub-element fold at a bound (measured, 12-element slow ramp: u_t = −1.44 at
-    # ξ = 1e-5, a stretch of −0.44, a local minimum with ∂U/∂ξ = +1.5e5 aJ that held the boundary
-    # at the clamp to 35 nN; the least energy there is at ξ = 0.85, u_t = 1.8e-5)
-    shift = along * (ALONG * jnp.tanh(z[1] / ALONG) * bar) + across * (z[2] * bar**2)
-    return jnp.concatenate(
-        [small_product(n, coef) + shift, jnp.stack([cos * t[0] - sin * t[1], sin * t[0] + cos * t[1]])]
-    )
-
-
-def _sub_element(beam, node_a, node_b, length, rippled: bool):
-    """Energy (aJ) of a Hermite sub-element of ``length`` nm on one branch (positions relative to
-    any origin: only their difference enters). On a sub-element of length ℓ the basis is the unit
-    one with each position divided by ℓ: r' = Σ N'ᵢ(ξ) cᵢ, r'' = Σ N''ᵢ(ξ) cᵢ / ℓ with
-    c = (0, r'_a, (r_b − r_a)/ℓ, r'_b)."""
-    scaled = jnp.stack([node_a[2:4], (node_b[0:2] - node_a[0:2]) / length, node_b[2:4]])
-    d1, d2 = small_product(_UNIT_DN[:, 1:], scaled), small_product(_UNIT_D2N[:, 1:], scaled) / length
-    stretch, kappa = stretch_and_curvature(d1[:, 0], d1[:, 1], d2[:, 0], d2[:, 1])
-    bending = beam.bending
-    w = bending.continued_rippled_energy(kappa) if rippled else bending.smooth_energy(kappa)
-    return length * jnp.sum(GAUSS_WEIGHTS * (0.5 * beam.axial_stiffness * (stretch - 1.0) ** 2 + w))
-
-
-def split_energy(beam, dofs, z):
-    """Energy (aJ) of an element (nodes ``dofs`` (2, 4)) split at ξ = z[0], rippled on [0, x_b]."""
-    h = beam.mesh.element_length
-    start, end = dofs[0].at[0:2].set(0.0), dofs[1].at[0:2].set(0.0)
-    return _sub_element(beam, start, internal_node(dofs, h, z, 0), z[0] * h, True) + _sub_element(
-        beam, internal_node(dofs, h, z, 1), end, (1 - z[0]) * h, False
-    )
-
-
 def element_dofs(beam, q, element):
     """(2, 4) DOFs of ``element`` (traced index) from the free coordinates ``q``."""
     return jax.lax.dynamic_slice_in_dim(beam.assemble(q), element, 2, axis=0)
@@ -186,23 +123,40 @@ def branch_element_stiffness(beam, q, boundary: SharpBoundary):
     return beam.element_stiffness(q, bending_density=density)
 
 
-def outside_energy(beam, q, boundary: SharpBoundary):
-    """U(q), aJ, of every element but the split one: the elements before the boundary's on the
-    rippled branch, those after it on the smooth one (its own smooth where it is not split)."""
-    smooth, rippled = branch_element_energies(beam, q)
+def _outside(beam, branches, boundary: SharpBoundary):
+    """:func:`outside_energy` from the elements' (smooth, rippled) energies ``branches``."""
+    smooth, rippled = branches
     e = jnp.arange(beam.mesh.elements)
     k = boundary.index
     plain = jnp.sum(jnp.where(e < k, rippled, smooth))
     return plain - jnp.where(boundary.on, smooth[jnp.minimum(k, beam.mesh.elements - 1)], 0.0)
 
 
+def outside_energy(beam, q, boundary: SharpBoundary):
+    """U(q), aJ, of every element but the split one: the elements before the boundary's on the
+    rippled branch, those after it on the smooth one (its own smooth where it is not split)."""
+    return _outside(beam, branch_element_energies(beam, q), boundary)
+
+
+def _own_energy(beam, q, boundary: SharpBoundary):
+    """The split element's energy (aJ) at ``q``, 0 with the boundary on its first node."""
+    dofs = element_dofs(beam, q, jnp.minimum(boundary.index, beam.mesh.elements - 1))
+    return jnp.where(boundary.on, split_energy(beam, dofs, boundary.z), 0.0)
+
+
 def sharp_energy(beam, q, boundary: SharpBoundary):
     """U(q, z), aJ: :func:`outside_energy` and the split element's (active), or its smooth energy
     (the boundary on its first node)."""
-    own = split_energy(
-        beam, element_dofs(beam, q, jnp.minimum(boundary.index, beam.mesh.elements - 1)), boundary.z
-    )
-    return outside_energy(beam, q, boundary) + jnp.where(boundary.on, own, 0.0)
+    return outside_energy(beam, q, boundary) + _own_energy(beam, q, boundary)
+
+
+def energy_released(beam, q, old: SharpBoundary, new: SharpBoundary):
+    """U(q, old) − U(q, new), aJ, at the same ``q``: the elements' branch energies once, the two
+    split elements in one vmapped evaluation (half the graph of two :func:`sharp_energy`)."""
+    branches = branch_element_energies(beam, q)
+    both = jax.tree_util.tree_map(lambda a, b: jnp.stack([a, b]), old, new)
+    energies = jax.vmap(lambda b: _outside(beam, branches, b) + _own_energy(beam, q, b))(both)
+    return energies[0] - energies[1]
 
 
 def between_steps(beam, q, boundary: SharpBoundary, hold: bool = False) -> SharpBoundary:
@@ -363,7 +317,7 @@ def boundary_events(beam, q, boundary: SharpBoundary, thresholds=(0.0, 0.0)):
         new = SharpBoundary(
             boundary.active, jnp.where(moves, k1, k), jnp.where(moves, z, z1), boundary.speed, boundary.step
         )
-        return new.element, new.z, sharp_energy(beam, q, boundary) - sharp_energy(beam, q, new)
+        return new.element, new.z, energy_released(beam, q, boundary, new)
 
     # only a crossing places and books (a cond: measured, 8 elements, ~10 % of a step's time otherwise)
     k1, z, released = jax.lax.cond(

@@ -31,7 +31,7 @@ from .guards import (
 )
 from .implicit import ImplicitMidpoint
 from .system import MechanicalTerm
-from .trajectory import Trajectory, save_at
+from .trajectory import Trajectory, save_at, saved_outputs
 from .verlet import VelocityVerlet
 
 #: Steps of the first chunk (it also compiles); later chunks grow by at most 4× towards
@@ -117,6 +117,7 @@ def _chunk(
         controller_state=controller_state,
     )
     (saved, final), (saved_ts, final_t) = sol.ys, sol.ts
+    saved = saved_outputs(system, extra, saved_ts, saved)
     final = jax.tree_util.tree_map(lambda a: a[0], final)
     carry = _Carry(sol.solver_state, initial_energy)
     return saved, final, final_t[0], sol.stats["num_steps"], sol.result, saved_ts, carry, sol.controller_state

@@ -51,8 +51,8 @@ from .._beam.sharp import (
     branch_element_stiffness,
     driving_force,
     element_dofs,
+    energy_released,
     place,
-    sharp_energy,
     split_energy,
 )
 from .._beam.sharp_terms import midpoint_terms
@@ -247,7 +247,7 @@ class _SharpAttempt(_Attempt):
             # only where the next element pulls it on (as boundary_events crosses)
             on = jnp.where(up, z[0] > entry, z[0] < entry)
             old, new = SharpBoundary(b.active, b.element, z1), SharpBoundary(b.active, k1, z)
-            released = sharp_energy(beam, q1, old) - sharp_energy(beam, q1, new)
+            released = energy_released(beam, q1, old, new)
             return jax.tree_util.tree_map(
                 lambda a, c: jnp.where(on, a, c), (k1.astype(float), z, moved(z[0]), released), kept
             )
@@ -270,8 +270,9 @@ class _SharpAttempt(_Attempt):
         beam, b = self.step.system.beam, self.phase0
         dofs = element_dofs(beam, q1, b.index)
         linear, moved = _clip(x[1] + alpha * delta[1]), _clip(x[1].at[0].add(alpha * delta[1][0]))
-        better = split_energy(beam, dofs, linear) <= split_energy(beam, dofs, moved)
-        return q1, self._placed(q1, jnp.where(better, linear, moved))
+        # both energies in one vmapped evaluation (half the graph)
+        energies = jax.vmap(lambda z: split_energy(beam, dofs, z))(jnp.stack([linear, moved]))
+        return q1, self._placed(q1, jnp.where(energies[0] <= energies[1], linear, moved))
 
     def size(self, delta):
         # nm per unit of z: ξ h, and what the internal node moves, u_t x̄, u_n x̄² and (turn v x̄) × h,

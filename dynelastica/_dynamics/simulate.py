@@ -16,7 +16,7 @@ from .chunks import ChunkedRun, interruptible, progress_bar
 from .guards import ENERGY_TOLERANCE, check_stable_step, energy_balance, relative_imbalance, stability_limit
 from .implicit import ImplicitMidpoint
 from .system import AbstractMechanicalSolver, MechanicalSystem, MechanicalTerm, State
-from .trajectory import Trajectory, save_at
+from .trajectory import Trajectory, save_at, saved_outputs
 from .verlet import VelocityVerlet
 
 __all__ = [
@@ -76,6 +76,7 @@ def _integrate(system, y0, t1, dt, ts, solver, controller, max_steps, progress_m
         adjoint=diffrax.ForwardMode(),
     )
     (saved, final), (saved_ts, final_t) = sol.ys, sol.ts
+    saved = saved_outputs(system, extra, saved_ts, saved)
     final = jax.tree_util.tree_map(lambda a: a[0], final)
     return saved, final, final_t[0], sol.stats["num_steps"], sol.result, saved_ts
 

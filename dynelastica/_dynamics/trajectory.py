@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import diffrax
 import equinox as eqx
+import jax
 from jaxtyping import Array, Float
 
 from .._beam.sharp import SharpBoundary, between_steps
@@ -69,14 +70,40 @@ def standard_outputs(system: MechanicalSystem, t, y: State) -> dict[str, Array]:
     return out
 
 
+def _outputs(system, extra, t, y: State) -> dict[str, Array]:
+    out = standard_outputs(system, t, y)
+    if extra is not None:
+        out.update(extra(system, t, y))
+    return out
+
+
 def save_at(system, ts, extra, **kwargs) -> diffrax.SaveAt:
+    """diffrax's saves at ``ts`` (and t1, the final state). What each save keeps is the outputs, or
+    for a sharp boundary the interpolated state itself: :func:`saved_outputs` turns that into the
+    outputs after the solve."""
+
     def save(t, y, args):
-        if isinstance(y.phase, SharpBoundary):  # y may be interpolated between two steps
-            placed = between_steps(system.beam, y.q, y.phase, hold=system.kinetics is not None)
-            y = eqx.tree_at(lambda y: y.phase, y, placed)
-        out = standard_outputs(system, t, y)
-        if extra is not None:
-            out.update(extra(system, t, y))
-        return out
+        if isinstance(y.phase, SharpBoundary):
+            return y
+        return _outputs(system, extra, t, y)
 
     return diffrax.SaveAt(subs=[diffrax.SubSaveAt(ts=ts, fn=save), diffrax.SubSaveAt(t1=True)], **kwargs)
+
+
+def saved_outputs(system, extra, ts, saved):
+    """The outputs at the save times ``ts`` from what :func:`save_at` saved. A sharp boundary's
+    state there is diffrax's linear interpolation between two steps: its boundary is placed at the
+    interpolated coordinates (:func:`~dynelastica._beam.sharp.between_steps`) and the outputs are
+    evaluated here, in one pass vmapped over the saves. (In the save function diffrax traced it
+    five times and put it twice in the graph, the second copy for a run with t0 = t1: measured,
+    the 4-element energetic chunk, 25 187 HLO ops of which 5 788 were the saves' boundary, 22 838
+    after this; docs/benchmarks.md, "a smaller split element".) Entries diffrax did not fill (``ts`` not
+    finite) come out as whatever they give; the callers keep only the filled ones."""
+    if not isinstance(saved, State):
+        return saved
+
+    def one(t, y):
+        placed = between_steps(system.beam, y.q, y.phase, hold=system.kinetics is not None)
+        return _outputs(system, extra, t, eqx.tree_at(lambda y: y.phase, y, placed))
+
+    return jax.vmap(one)(ts, saved)
