@@ -151,8 +151,9 @@ def sharp_energy(beam, q, boundary: SharpBoundary):
 
 
 def energy_released(beam, q, old: SharpBoundary, new: SharpBoundary):
-    """U(q, old) − U(q, new), aJ, at the same ``q``: the elements' branch energies once, the two
-    split elements in one vmapped evaluation (half the graph of two :func:`sharp_energy`)."""
+    """U(q, old) − U(q, new), aJ, at the same ``q``: the elements' branch energies evaluated once,
+    the two split elements in one vmapped evaluation (two :func:`sharp_energy` calls evaluated each
+    twice)."""
     branches = branch_element_energies(beam, q)
     both = jax.tree_util.tree_map(lambda a, b: jnp.stack([a, b]), old, new)
     energies = jax.vmap(lambda b: _outside(beam, branches, b) + _own_energy(beam, q, b))(both)

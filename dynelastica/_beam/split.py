@@ -32,13 +32,13 @@ def _cubic(xi, length):
 
 
 def internal_nodes(dofs, h, z):
-    """The internal node (x, y, x', y') of the split element with nodes ``dofs`` (2, 4), (2, 4): its
-    position relative to the element's first node, and relative to its second. A sub-element of
+    """The internal node (x, y, x', y') of the split element with nodes ``dofs`` (2, 4), as a (2, 4)
+    array: its position relative to the element's first node, and relative to its second. A sub-element of
     length ℓ ≪ h then takes differences of O(ℓ), not of the absolute positions (from absolute ones
     a 5e-5 nm sub-element's curvature would carry a roundoff of ~eps |r| / ℓ², 1 %). With
     d = r₁ − r₀ the cubic's position is N₁r₀' + N₃r₁' + N₂d from node 0 and N₁r₀' + N₃r₁' − N₀d from
-    node 1, each O(ℓ) on its short side; its tangent, the turn and the shift are the same for both
-    (computed once: the two were one vmapped evaluation, and before that two calls)."""
+    node 1, each O(ℓ) on its short side; its tangent, the turn and the shift are the same for both,
+    computed once."""
     d = dofs[1, 0:2] - dofs[0, 0:2]
     n, dn = _cubic(z[0], h)
     slopes = n[1] * dofs[0, 2:4] + n[3] * dofs[1, 2:4]

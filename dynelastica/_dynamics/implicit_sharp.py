@@ -270,7 +270,7 @@ class _SharpAttempt(_Attempt):
         beam, b = self.step.system.beam, self.phase0
         dofs = element_dofs(beam, q1, b.index)
         linear, moved = _clip(x[1] + alpha * delta[1]), _clip(x[1].at[0].add(alpha * delta[1][0]))
-        # both energies in one vmapped evaluation (half the graph)
+        # both energies in one vmapped evaluation (one copy of split_energy in the graph, not two)
         energies = jax.vmap(lambda z: split_energy(beam, dofs, z))(jnp.stack([linear, moved]))
         return q1, self._placed(q1, jnp.where(energies[0] <= energies[1], linear, moved))
 

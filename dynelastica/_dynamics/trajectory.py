@@ -95,9 +95,9 @@ def saved_outputs(system, extra, ts, saved):
     state there is diffrax's linear interpolation between two steps: its boundary is placed at the
     interpolated coordinates (:func:`~dynelastica._beam.sharp.between_steps`) and the outputs are
     evaluated here, in one pass vmapped over the saves. (In the save function diffrax traced it
-    five times and put it twice in the graph, the second copy for a run with t0 = t1: measured,
-    the 4-element energetic chunk, 25 187 HLO ops of which 5 788 were the saves' boundary, 22 838
-    after this; docs/benchmarks.md, "a smaller split element".) Entries diffrax did not fill (``ts`` not
+    five times and put it twice in the graph, the second copy for a run with t0 = t1: measured on
+    the 4-element energetic chunk, 5 788 of its 25 187 HLO ops were the saves' boundary, and the
+    change took 2 349 off; docs/benchmarks.md, "a smaller split element".) Entries diffrax did not fill (``ts`` not
     finite) come out as whatever they give; the callers keep only the filled ones."""
     if not isinstance(saved, State):
         return saved
