@@ -152,7 +152,7 @@ def sharp_energy(beam, q, boundary: SharpBoundary):
 
 def energy_released(beam, q, old: SharpBoundary, new: SharpBoundary):
     """U(q, old) − U(q, new), aJ, at the same ``q``: the elements' branch energies evaluated once,
-    the two split elements in one vmapped evaluation (two :func:`sharp_energy` calls evaluated each
+    the two split elements in one vmapped evaluation (two :func:`sharp_energy` calls evaluated both
     twice)."""
     branches = branch_element_energies(beam, q)
     both = jax.tree_util.tree_map(lambda a, b: jnp.stack([a, b]), old, new)
